@@ -1,0 +1,83 @@
+cmake_minimum_required(VERSION 3.25)
+project(innermouth VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(INNERMOUTH_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
+option(INNERMOUTH_NATIVE "Compile the CPU paths for the build machine (-march=native)" OFF)
+
+find_package(Vulkan REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs photo)
+find_package(glm REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_program(GLSLC glslc REQUIRED)
+
+# Warnings on an INTERFACE target so every target of ours gets the same ones.
+add_library(innermouth_warnings INTERFACE)
+target_compile_options(innermouth_warnings INTERFACE -Wall -Wextra -Wno-missing-field-initializers)
+
+# --- Shaders: GLSL -> SPIR-V in the build tree -> embedded C++ arrays --------
+file(GLOB SHADER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.comp
+     ${CMAKE_SOURCE_DIR}/shaders/*.vert ${CMAKE_SOURCE_DIR}/shaders/*.frag)
+file(GLOB SHADER_HEADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.h ${CMAKE_SOURCE_DIR}/shaders/*.glsl)
+set(SPIRV_DIR ${CMAKE_BINARY_DIR}/spirv)
+set(SPIRV_FILES "")
+foreach(src ${SHADER_SOURCES})
+  get_filename_component(name ${src} NAME)
+  set(out ${SPIRV_DIR}/${name}.spv)
+  add_custom_command(OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${SPIRV_DIR}
+    COMMAND ${GLSLC} --target-env=vulkan1.2 -O -I${CMAKE_SOURCE_DIR}/shaders -I${CMAKE_SOURCE_DIR}/src ${src} -o ${out}
+    DEPENDS ${src} ${SHADER_HEADERS}
+    COMMENT "glslc ${name}" VERBATIM)
+  list(APPEND SPIRV_FILES ${out})
+endforeach()
+set(EMBED_CPP ${CMAKE_BINARY_DIR}/generated/shaders_embedded.cpp)
+add_custom_command(OUTPUT ${EMBED_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${EMBED_CPP} "-DFILES=${SPIRV_FILES}" -P ${CMAKE_SOURCE_DIR}/cmake/embed_spirv.cmake
+  DEPENDS ${SPIRV_FILES} ${CMAKE_SOURCE_DIR}/cmake/embed_spirv.cmake
+  COMMENT "Embedding SPIR-V" VERBATIM)
+
+# --- Core library -----------------------------------------------------------
+file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+list(FILTER CORE_SOURCES EXCLUDE REGEX "/src/cli/")
+add_library(innermouth_core STATIC ${CORE_SOURCES} ${EMBED_CPP})
+target_include_directories(innermouth_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/shaders)
+target_link_libraries(innermouth_core
+  PUBLIC Vulkan::Vulkan ${OpenCV_LIBS} glm::glm nlohmann_json::nlohmann_json Threads::Threads Eigen3::Eigen
+  PRIVATE innermouth_warnings)
+# The fast CPU reference picks AVX2 at run time (function multiversioning), so
+# the binaries run on any x86-64; INNERMOUTH_NATIVE tunes everything for this CPU.
+if(INNERMOUTH_NATIVE)
+  target_compile_options(innermouth_core PRIVATE -march=native)
+endif()
+
+add_executable(innermouth src/cli/main.cpp)
+target_link_libraries(innermouth PRIVATE innermouth_core CLI11::CLI11 innermouth_warnings)
+set_target_properties(innermouth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
+add_executable(innermouth-bench ${BENCH_SOURCES})
+target_link_libraries(innermouth-bench PRIVATE innermouth_core CLI11::CLI11 innermouth_warnings)
+set_target_properties(innermouth-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+if(INNERMOUTH_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
+  add_executable(innermouth-tests ${TEST_SOURCES})
+  target_link_libraries(innermouth-tests PRIVATE innermouth_core GTest::gtest innermouth_warnings)
+  target_compile_definitions(innermouth-tests PRIVATE
+    INNERMOUTH_CLI="$<TARGET_FILE:innermouth>" INNERMOUTH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(innermouth-tests innermouth)
+  gtest_discover_tests(innermouth-tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endif()

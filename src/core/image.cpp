@@ -1,0 +1,114 @@
+#include "core/image.h"
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <system_error>
+#include <unistd.h>
+
+#include "core/error.h"
+
+namespace im {
+namespace fs = std::filesystem;
+
+Rgba8Image read_image(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw InputError(where(path.string(), "", "no such file"));
+  cv::Mat m;
+  try {
+    m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception&) {
+    m.release();
+  }
+  if (m.empty()) throw InputError(where(path.string(), "", "cannot decode image (corrupt or unsupported format)"));
+  if (m.depth() != CV_8U) {
+    cv::Mat t;
+    double scale = m.depth() == CV_16U ? 1.0 / 257.0 : 1.0;
+    m.convertTo(t, CV_8U, scale);
+    m = t;
+  }
+  cv::Mat rgba;
+  switch (m.channels()) {
+    case 1: cv::cvtColor(m, rgba, cv::COLOR_GRAY2RGBA); break;
+    case 3: cv::cvtColor(m, rgba, cv::COLOR_BGR2RGBA); break;
+    case 4: cv::cvtColor(m, rgba, cv::COLOR_BGRA2RGBA); break;
+    default: throw InputError(where(path.string(), "channels", "expected 1, 3 or 4 channels"));
+  }
+  Rgba8Image img(rgba.cols, rgba.rows);
+  for (int y = 0; y < rgba.rows; ++y)
+    std::copy(rgba.ptr<uint8_t>(y), rgba.ptr<uint8_t>(y) + size_t(rgba.cols) * 4, img.at(0, y));
+  return img;
+}
+
+std::vector<uint8_t> read_mask(const fs::path& path, int expect_w, int expect_h) {
+  Rgba8Image img = read_image(path);
+  if (img.width != expect_w || img.height != expect_h)
+    throw InputError(where(path.string(), "size",
+                           "expected " + std::to_string(expect_w) + "x" + std::to_string(expect_h) + ", got " +
+                               std::to_string(img.width) + "x" + std::to_string(img.height)));
+  std::vector<uint8_t> m(size_t(img.width) * img.height);
+  for (size_t i = 0; i < m.size(); ++i) {
+    const uint8_t* p = img.px.data() + i * 4;
+    // Grey value of the mask; colour masks use their luminance.
+    m[i] = uint8_t((299u * p[0] + 587u * p[1] + 114u * p[2] + 500u) / 1000u);
+  }
+  return m;
+}
+
+static fs::path temp_beside(const fs::path& path) {
+  fs::path t = path;
+  t += ".tmp-" + std::to_string(::getpid()) + path.extension().string();
+  return t;
+}
+
+void write_image_atomic(const fs::path& path, const Rgba8Image& img) {
+  cv::Mat rgba(img.height, img.width, CV_8UC4, const_cast<uint8_t*>(img.px.data()));
+  cv::Mat bgra;
+  cv::cvtColor(rgba, bgra, cv::COLOR_RGBA2BGRA);
+  // Keep alpha only when it carries information.
+  bool opaque = true;
+  for (size_t i = 3; i < img.px.size(); i += 4)
+    if (img.px[i] != 255) { opaque = false; break; }
+  cv::Mat out = bgra;
+  if (opaque) cv::cvtColor(bgra, out, cv::COLOR_BGRA2BGR);
+  fs::path tmp = temp_beside(path);
+  bool ok = false;
+  try {
+    ok = cv::imwrite(tmp.string(), out);
+  } catch (const cv::Exception& e) {
+    ok = false;
+  }
+  std::error_code ec;
+  if (!ok) {
+    fs::remove(tmp, ec);
+    throw InputError(where(path.string(), "", "cannot write image"));
+  }
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InputError(where(path.string(), "", "cannot rename temporary file into place"));
+  }
+}
+
+void write_text_atomic(const fs::path& path, const std::string& text) {
+  fs::path tmp = temp_beside(path);
+  {
+    std::ofstream f(tmp, std::ios::binary);
+    f << text;
+    f.flush();
+    if (!f) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw InputError(where(path.string(), "", "cannot write file"));
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InputError(where(path.string(), "", "cannot rename temporary file into place"));
+  }
+}
+
+}  // namespace im

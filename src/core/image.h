@@ -1,0 +1,38 @@
+// 8-bit RGBA images in memory, row-major, 4 bytes a pixel, no padding.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace im {
+
+struct Rgba8Image {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> px;  // width * height * 4 bytes: R, G, B, A
+
+  Rgba8Image() = default;
+  Rgba8Image(int w, int h) : width(w), height(h), px(size_t(w) * size_t(h) * 4, 0) {}
+  uint8_t* at(int x, int y) { return px.data() + (size_t(y) * width + x) * 4; }
+  const uint8_t* at(int x, int y) const { return px.data() + (size_t(y) * width + x) * 4; }
+  bool empty() const { return px.empty(); }
+};
+
+// Reads PNG/JPEG/... as RGBA (alpha 255 where the file has none). Throws
+// InputError naming the file when it is missing, unreadable or corrupt.
+Rgba8Image read_image(const std::filesystem::path& path);
+
+// Single-channel mask read as 8-bit grey (colour files are converted). Throws
+// InputError like read_image.
+std::vector<uint8_t> read_mask(const std::filesystem::path& path, int expect_w, int expect_h);
+
+// Writes the image to a temporary name beside `path`, then renames it, so a
+// crash never leaves a half-written file. The format follows the extension.
+// Throws InputError when it cannot be written.
+void write_image_atomic(const std::filesystem::path& path, const Rgba8Image& img);
+
+// Writes text the same way (temp + rename).
+void write_text_atomic(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace im

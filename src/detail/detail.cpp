@@ -1,0 +1,91 @@
+#include "detail/detail.h"
+
+#include <chrono>
+#include <stdexcept>
+
+#include "detail/blend.h"
+#include "detail/patch_search.h"
+#include "detail/patch_search_vk.h"
+#include "detail/poisson.h"
+
+namespace im {
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+}  // namespace
+
+struct Detailer::Impl {
+  Backend backend;
+  int W, H;
+  std::vector<uint8_t> db_copy;  // the CPU blend reads the database; kept only for Backend::Cpu
+  MouthDbView view;
+  std::unique_ptr<VkPatchSearch> gpu;
+  std::unique_ptr<CpuPatchSearch> cpu;
+};
+
+Detailer::Detailer(vk::Context* ctx, const MouthDb& db, Backend backend) : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.backend = backend;
+  m.W = db.width;
+  m.H = db.height;
+  if (backend == Backend::Vulkan) {
+    if (!ctx) throw std::invalid_argument("Detailer: Vulkan backend needs a context");
+    m.gpu = std::make_unique<VkPatchSearch>(*ctx, im::view(db));
+  } else {
+    m.db_copy = db.rgba;
+    m.view = {db.width, db.height, db.count(), m.db_copy.data()};
+    m.cpu = std::make_unique<CpuPatchSearch>(m.view);
+  }
+}
+
+Detailer::~Detailer() = default;
+int Detailer::width() const { return impl_->W; }
+int Detailer::height() const { return impl_->H; }
+
+Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& mask, const DetailOptions& opt,
+                         std::vector<NnfEntry>* nnf_out, DetailStats* stats) {
+  Impl& m = *impl_;
+  if (frame.width != m.W || frame.height != m.H || mask.size() != size_t(m.W) * m.H)
+    throw std::invalid_argument("Detailer::run: frame or mask size differs from the database's");
+  DetailStats st;
+  Grid g = Grid::for_size(m.W, m.H);
+  std::vector<PatchPos> queries = searched_patches(g, mask.data());
+  st.searched = queries.size();
+
+  auto t = Clock::now();
+  std::vector<NnfEntry> nnf;
+  if (m.gpu) {
+    VkSearchTiming vt;
+    nnf = m.gpu->search(frame.px.data(), queries, &vt);
+    st.gpu_ms += vt.gpu_ms;
+  } else {
+    nnf = m.cpu->search(frame.px.data(), queries);
+  }
+  st.search_ms = ms_since(t);
+
+  t = Clock::now();
+  std::vector<uint8_t> covered;
+  Rgba8Image blended;
+  if (m.gpu) {
+    double ms = 0;
+    blended = m.gpu->blend(frame, nnf, &covered, &ms);
+    st.gpu_ms += ms;
+  } else {
+    blended = blend_patches_cpu(frame, m.view, nnf, &covered);
+  }
+  st.blend_ms = ms_since(t);
+
+  Rgba8Image out = std::move(blended);
+  if (opt.seamless) {
+    t = Clock::now();
+    std::vector<uint8_t> omega = seamless_region(m.W, m.H, mask, covered);
+    PoissonSolution sol = poisson_solve_reference(frame, out, omega);
+    out = poisson_to_image(sol, frame);
+    st.poisson_ms = ms_since(t);
+  }
+  if (nnf_out) *nnf_out = std::move(nnf);
+  if (stats) *stats = st;
+  return out;
+}
+
+}  // namespace im

@@ -1,0 +1,59 @@
+// The Detailization stage as one call (the thin host driver): patch search,
+// overlap blending and (optionally) the Poisson seamless transition of one
+// frame against a mouth database already on the device.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "detail/grid.h"
+#include "mouthdb/mouth_db.h"
+
+namespace im {
+namespace vk {
+class Context;
+}
+
+enum class Backend {
+  Vulkan,  // GLSL compute on the selected Vulkan device (default)
+  Cpu,     // the CPU references (fast patch search, integer blend, double Poisson)
+};
+
+struct DetailOptions {
+  bool seamless = true;  // run the Poisson seamless transition
+};
+
+struct DetailStats {
+  size_t searched = 0;     // query patches searched
+  double search_ms = 0;    // wall ms of the patch search
+  double blend_ms = 0;
+  double poisson_ms = 0;
+  double gpu_ms = 0;       // GPU time from timestamps (Vulkan backend)
+  int poisson_iterations = 0;
+};
+
+class Detailer {
+ public:
+  // Uploads the database once (Vulkan) or re-lays it (CPU). `ctx` may be
+  // null for Backend::Cpu.
+  Detailer(vk::Context* ctx, const MouthDb& db, Backend backend);
+  ~Detailer();
+  Detailer(const Detailer&) = delete;
+  Detailer& operator=(const Detailer&) = delete;
+
+  // `frame`: RGBA8 of the database's size; `mask`: width*height bytes (>127
+  // = inner mouth). Returns the detailed frame; `nnf` (optional) receives the
+  // nearest-neighbour field in method.md's row-major order.
+  Rgba8Image run(const Rgba8Image& frame, const std::vector<uint8_t>& mask, const DetailOptions& opt,
+                 std::vector<NnfEntry>* nnf = nullptr, DetailStats* stats = nullptr);
+
+  int width() const;
+  int height() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace im

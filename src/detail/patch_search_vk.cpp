@@ -1,0 +1,289 @@
+#include "detail/patch_search_vk.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <stdexcept>
+
+#include "patch_search_config.h"
+#include "vk/check.h"
+#include "vk/compute.h"
+#include "vk/context.h"
+#include "vk/recorder.h"
+
+namespace im {
+
+namespace {
+struct SearchPC {
+  PS_PC_FIELDS
+};
+static_assert(sizeof(SearchPC) == 64);
+struct ReducePC {
+  int n_queries, slots_total, pad0, pad1;
+};
+struct GatherPC {
+  int width, height, n_queries, chunk_first_image, chunk_images, pad0, pad1, pad2;
+};
+struct BlendPC {
+  int width, height, cols, rows;
+};
+struct RunGpu {
+  int col0, row;
+  int q[PS_RUN];
+};
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+}  // namespace
+
+struct VkPatchSearch::Impl {
+  vk::Context& ctx;
+  int W, H, N, cols, rows, per_slot;
+  struct Chunk {
+    int first, count, first_slot, slots;
+    vk::Buffer images, norms;
+    vk::BufferView images_view, norms_view;
+  };
+  std::vector<Chunk> chunks;
+  int slots_total = 0;
+  double upload_ms = 0;
+  vk::Kernel norms_k, search_k, reduce_k, gather_k, blend_k;
+
+  Impl(vk::Context& c, const MouthDbView& db, int ips)
+      : ctx(c),
+        W(db.width),
+        H(db.height),
+        N(db.count),
+        per_slot(ips),
+        norms_k(c, "patch_norms.comp",
+                {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}, sizeof(SearchPC)),
+        search_k(c, "patch_search.comp",
+                 {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                  VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                 sizeof(SearchPC)),
+        reduce_k(c, "patch_reduce.comp",
+                 {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                 sizeof(ReducePC)),
+        gather_k(c, "blend_gather.comp",
+                 {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                 sizeof(GatherPC)),
+        blend_k(c, "blend.comp",
+                {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                 VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                 VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                sizeof(BlendPC)) {
+    Grid g = Grid::for_size(W, H);
+    cols = g.cols;
+    rows = g.rows;
+    if (cols <= 0 || rows <= 0) throw std::invalid_argument("VkPatchSearch: image smaller than one patch");
+    if (N <= 0) throw std::invalid_argument("VkPatchSearch: empty database");
+    if (N >= (1 << 27)) throw std::invalid_argument("VkPatchSearch: too many images");
+    if (per_slot < 1 || per_slot > 1024) throw std::invalid_argument("VkPatchSearch: images_per_slot out of range");
+    const auto& lim = ctx.props().limits;
+    size_t px = size_t(W) * H, cells = size_t(cols) * rows;
+    size_t by_texels = lim.maxTexelBufferElements / px;
+    size_t by_norms = lim.maxStorageBufferRange / (cells * 4);
+    size_t by_dispatch = lim.maxComputeWorkGroupCount[1];  // norms kernel: one image per y
+    size_t chunk_max = std::min({by_texels, by_norms, by_dispatch, size_t(1) << 20});
+    // Keep a chunk a multiple of images_per_slot so slots never straddle chunks.
+    chunk_max = chunk_max / size_t(per_slot) * size_t(per_slot);
+    if (chunk_max == 0) throw vk::VulkanError("Vulkan: one database image does not fit a texel buffer view");
+
+    auto t0 = Clock::now();
+    for (int first = 0; first < N; first += int(chunk_max)) {
+      Chunk ch;
+      ch.first = first;
+      ch.count = std::min<int>(int(chunk_max), N - first);
+      ch.first_slot = slots_total;
+      ch.slots = (ch.count + per_slot - 1) / per_slot;
+      slots_total += ch.slots;
+      size_t bytes = size_t(ch.count) * px * 4;
+      ch.images = vk::Buffer(ctx, bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+      ch.norms = vk::Buffer(ctx, size_t(ch.count) * cells * 4,
+                            VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+      ch.images_view = vk::BufferView(ctx, ch.images, VK_FORMAT_R32_UINT, 0, bytes);
+      ch.norms_view = vk::BufferView(ctx, ch.norms, VK_FORMAT_R32_SFLOAT, 0, size_t(ch.count) * cells * 4);
+      vk::Recorder rec(ctx);
+      const uint8_t* src = db.rgba + size_t(first) * px * 4;
+      if (ch.images.mapped())
+        std::memcpy(ch.images.mapped(), src, bytes);  // unified memory (lavapipe): no staging copy
+      else
+        rec.upload(ch.images, src, bytes);
+      SearchPC pc{};
+      fill_pc(pc, ch);
+      rec.dispatch(norms_k, {vk::Binding::texel(ch.images_view), vk::Binding::buffer_of(ch.norms)}, &pc, sizeof pc,
+                   uint32_t((cells + PS_LOCAL_1D - 1) / PS_LOCAL_1D), uint32_t(ch.count));
+      rec.submit();
+      chunks.push_back(std::move(ch));
+    }
+    upload_ms = ms_since(t0);
+  }
+
+  void fill_pc(SearchPC& pc, const Chunk& ch) const {
+    pc.width = W;
+    pc.height = H;
+    pc.cols = cols;
+    pc.rows = rows;
+    pc.chunk_images = ch.count;
+    pc.chunk_first_image = ch.first;
+    pc.images_per_slot = per_slot;
+    pc.slots_total = 0;  // set by caller
+    pc.chunk_first_slot = ch.first_slot;
+  }
+};
+
+VkPatchSearch::VkPatchSearch(vk::Context& ctx, const MouthDbView& db, int images_per_slot)
+    : impl_(std::make_unique<Impl>(ctx, db, images_per_slot)) {}
+VkPatchSearch::~VkPatchSearch() = default;
+int VkPatchSearch::chunks() const { return int(impl_->chunks.size()); }
+double VkPatchSearch::upload_ms() const { return impl_->upload_ms; }
+
+std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vector<PatchPos>& queries,
+                                            VkSearchTiming* timing) {
+  Impl& m = *impl_;
+  auto t0 = Clock::now();
+  std::vector<NnfEntry> out(queries.size());
+  if (queries.empty()) {
+    if (timing) *timing = {};
+    return out;
+  }
+  // Unique query positions in row-major order; duplicates share one result.
+  std::vector<PatchPos> uq;
+  uq.reserve(queries.size());
+  for (const PatchPos& p : queries) {
+    if (p.col < 0 || p.col >= m.cols || p.row < 0 || p.row >= m.rows)
+      throw std::invalid_argument("VkPatchSearch: query patch outside the grid");
+    uq.push_back(p);
+  }
+  auto less = [](const PatchPos& a, const PatchPos& b) { return a.row != b.row ? a.row < b.row : a.col < b.col; };
+  std::sort(uq.begin(), uq.end(), less);
+  uq.erase(std::unique(uq.begin(), uq.end(), [](const PatchPos& a, const PatchPos& b) {
+             return a.row == b.row && a.col == b.col;
+           }), uq.end());
+  // Runs of PS_RUN adjacent columns of one row share a fetched window.
+  std::vector<RunGpu> runs;
+  for (size_t i = 0; i < uq.size();) {
+    RunGpu r{};
+    r.row = uq[i].row;
+    r.col0 = std::max(0, std::min(uq[i].col, m.cols - PS_RUN));
+    for (int k = 0; k < PS_RUN; ++k) r.q[k] = -1;
+    while (i < uq.size() && uq[i].row == r.row && uq[i].col < r.col0 + PS_RUN) {
+      r.q[uq[i].col - r.col0] = int(i);
+      ++i;
+    }
+    runs.push_back(r);
+  }
+  if (runs.size() > m.ctx.props().limits.maxComputeWorkGroupCount[1])
+    throw vk::VulkanError("Vulkan: too many query runs for one dispatch");
+  std::vector<int32_t> qpos(uq.size() * 2);
+  for (size_t i = 0; i < uq.size(); ++i) {
+    qpos[2 * i] = uq[i].col;
+    qpos[2 * i + 1] = uq[i].row;
+  }
+  size_t img_bytes = size_t(m.W) * m.H * 4;
+  vk::Buffer qimg(m.ctx, img_bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+  vk::BufferView qview(m.ctx, qimg, VK_FORMAT_R8G8B8A8_UINT, 0, img_bytes);
+  vk::Buffer runs_b(m.ctx, runs.size() * sizeof(RunGpu), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  vk::Buffer qpos_b(m.ctx, qpos.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  size_t partial_bytes = uq.size() * size_t(m.slots_total) * 8;
+  vk::Buffer partial(m.ctx, partial_bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  vk::Buffer result(m.ctx, uq.size() * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+
+  vk::Recorder rec(m.ctx);
+  rec.upload(qimg, query, img_bytes);
+  rec.upload(runs_b, runs.data(), runs.size() * sizeof(RunGpu));
+  rec.upload(qpos_b, qpos.data(), qpos.size() * 4);
+  rec.fill(partial, 0xffffffffu);
+  rec.timestamp("search");
+  for (const Impl::Chunk& ch : m.chunks) {
+    SearchPC pc{};
+    m.fill_pc(pc, ch);
+    pc.slots_total = m.slots_total;
+    pc.n_runs = int(runs.size());
+    rec.dispatch(m.search_k,
+                 {vk::Binding::texel(ch.images_view), vk::Binding::texel(ch.norms_view), vk::Binding::texel(qview),
+                  vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial)},
+                 &pc, sizeof pc, uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X), uint32_t(runs.size()));
+  }
+  rec.timestamp("reduce");
+  ReducePC rpc{int(uq.size()), m.slots_total, 0, 0};
+  rec.dispatch(m.reduce_k,
+               {vk::Binding::buffer_of(partial), vk::Binding::buffer_of(qpos_b), vk::Binding::buffer_of(result)}, &rpc,
+               sizeof rpc, uint32_t((uq.size() + PS_LOCAL_1D - 1) / PS_LOCAL_1D));
+  std::vector<int32_t> res(uq.size() * 4);
+  rec.download(result, res.data(), res.size() * 4);
+  rec.submit();
+  for (size_t i = 0; i < queries.size(); ++i) {
+    size_t j = size_t(std::lower_bound(uq.begin(), uq.end(), queries[i], less) - uq.begin());
+    out[i] = {queries[i].col, queries[i].row, res[4 * j], res[4 * j + 1], res[4 * j + 2], uint32_t(res[4 * j + 3])};
+  }
+  if (timing) {
+    timing->gpu_ms = rec.gpu_ms_total();
+    timing->wall_ms = ms_since(t0);
+  }
+  return out;
+}
+
+Rgba8Image VkPatchSearch::blend(const Rgba8Image& input, const std::vector<NnfEntry>& nnf,
+                                std::vector<uint8_t>* covered, double* gpu_ms) {
+  Impl& m = *impl_;
+  if (input.width != m.W || input.height != m.H)
+    throw std::invalid_argument("VkPatchSearch::blend: input size differs from the database's");
+  std::vector<int32_t> cell(size_t(m.cols) * m.rows, -1);
+  std::vector<int32_t> sel(std::max<size_t>(nnf.size(), 1) * 4, 0);
+  for (size_t i = 0; i < nnf.size(); ++i) {
+    const NnfEntry& e = nnf[i];
+    if (e.col < 0 || e.col >= m.cols || e.row < 0 || e.row >= m.rows || e.image < 0 || e.image >= m.N ||
+        e.src_col < 0 || e.src_col >= m.cols || e.src_row < 0 || e.src_row >= m.rows)
+      throw std::invalid_argument("VkPatchSearch::blend: NNF entry outside the grid or database");
+    cell[size_t(e.row) * m.cols + e.col] = int32_t(i);
+    sel[4 * i] = e.image;
+    sel[4 * i + 1] = e.src_col;
+    sel[4 * i + 2] = e.src_row;
+  }
+  size_t px = size_t(m.W) * m.H;
+  vk::Buffer in_b(m.ctx, px * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  vk::Buffer cell_b(m.ctx, cell.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  vk::Buffer sel_b(m.ctx, sel.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  vk::Buffer patches_b(m.ctx, std::max<size_t>(nnf.size(), 1) * 36 * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  vk::Buffer out_b(m.ctx, px * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  vk::Buffer cov_b(m.ctx, px * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  vk::Recorder rec(m.ctx);
+  rec.upload(in_b, input.px.data(), px * 4);
+  rec.upload(cell_b, cell.data(), cell.size() * 4);
+  rec.upload(sel_b, sel.data(), sel.size() * 4);
+  rec.fill(patches_b, 0);
+  rec.timestamp("blend");
+  if (!nnf.empty()) {
+    uint32_t gx = uint32_t(std::min<size_t>(nnf.size(), 65535)), gy = uint32_t((nnf.size() + 65534) / 65535);
+    for (const Impl::Chunk& ch : m.chunks) {
+      GatherPC pc{m.W, m.H, int(nnf.size()), ch.first, ch.count, 0, 0, 0};
+      rec.dispatch(m.gather_k,
+                   {vk::Binding::texel(ch.images_view), vk::Binding::buffer_of(sel_b), vk::Binding::buffer_of(patches_b)},
+                   &pc, sizeof pc, gx, gy);
+    }
+  }
+  BlendPC bpc{m.W, m.H, m.cols, m.rows};
+  rec.dispatch(m.blend_k,
+               {vk::Binding::buffer_of(in_b), vk::Binding::buffer_of(cell_b), vk::Binding::buffer_of(patches_b),
+                vk::Binding::buffer_of(out_b), vk::Binding::buffer_of(cov_b)},
+               &bpc, sizeof bpc, uint32_t((m.W + 7) / 8), uint32_t((m.H + 7) / 8));
+  Rgba8Image out(m.W, m.H);
+  rec.download(out_b, out.px.data(), px * 4);
+  std::vector<uint32_t> cov;
+  if (covered) {
+    cov.resize(px);
+    rec.download(cov_b, cov.data(), px * 4);
+  }
+  rec.submit();
+  if (covered) {
+    covered->resize(px);
+    for (size_t i = 0; i < px; ++i) (*covered)[i] = uint8_t(cov[i]);
+  }
+  if (gpu_ms) *gpu_ms = rec.gpu_ms_total();
+  return out;
+}
+
+}  // namespace im

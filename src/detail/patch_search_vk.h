@@ -1,0 +1,53 @@
+// The patch search on Vulkan compute (shaders/patch_search.comp). Same result
+// as patch_search_naive, bit for bit. The database is uploaded once, in
+// chunks that each fit one texel-buffer view (maxTexelBufferElements) and
+// whose |d|^2 table fits one storage-buffer binding (maxStorageBufferRange),
+// so any N that fits device memory works (N = 4,096 at 241x201 included).
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "core/image.h"
+#include "detail/grid.h"
+#include "mouthdb/mouth_db.h"
+
+namespace im {
+namespace vk {
+class Context;
+}
+
+struct VkSearchTiming {
+  double gpu_ms = 0;     // timestamps: search + reduce
+  double wall_ms = 0;    // host wall time of search() incl. upload of the query
+};
+
+class VkPatchSearch {
+ public:
+  // `images_per_slot`: database images one invocation walks through (loop
+  // trip count; keep it small). The view's memory need not outlive this call.
+  VkPatchSearch(vk::Context& ctx, const MouthDbView& db, int images_per_slot = 16);
+  ~VkPatchSearch();
+  VkPatchSearch(const VkPatchSearch&) = delete;
+  VkPatchSearch& operator=(const VkPatchSearch&) = delete;
+
+  // `query`: RGBA8 image of the database's size. `queries` in any order;
+  // the result is in the same order.
+  std::vector<NnfEntry> search(const uint8_t* query, const std::vector<PatchPos>& queries,
+                               VkSearchTiming* timing = nullptr);
+
+  // Overlap blending on the device (shaders/blend*.comp), bit-equal to
+  // blend_patches_cpu: the selected patches of `nnf` (one per searched query
+  // patch, as search() returns) are blended into `input` (RGBA8, database
+  // size). `covered` (optional) gets width*height bytes, 1 where a patch covers.
+  Rgba8Image blend(const Rgba8Image& input, const std::vector<NnfEntry>& nnf,
+                   std::vector<uint8_t>* covered = nullptr, double* gpu_ms = nullptr);
+
+  int chunks() const;
+  double upload_ms() const;  // time the constructor spent uploading + computing norms
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace im

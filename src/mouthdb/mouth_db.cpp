@@ -1,0 +1,359 @@
+// Mouth database loader / writer (method.md, "Mouth database on disk").
+#include "mouthdb/mouth_db.h"
+
+#include <algorithm>
+#include <atomic>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "core/error.h"
+#include "core/image.h"
+
+namespace im {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kFormat = "innermouth-mouth-db";
+constexpr int kMinSide = 6;       // one patch (method.md: P = 6)
+constexpr int kMaxSide = 16384;   // keeps count * W * H * 4 far from overflow
+
+// Number of decoding / encoding threads: the machines this runs on have 2 to
+// 16 cores; PNG decoding scales well up to a handful of threads.
+unsigned io_threads(size_t jobs) {
+  unsigned hw = std::thread::hardware_concurrency();
+  if (hw == 0) hw = 2;
+  hw = std::min(hw, 8u);
+  return unsigned(std::max<size_t>(1, std::min<size_t>(hw, jobs)));
+}
+
+// One line: control characters (a parser's "last read" token, odd file
+// names) become spaces.
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+  return s;
+}
+
+std::string quote_str(const std::string& s) { return "\"" + one_line(s) + "\""; }
+
+std::string describe(const nlohmann::json& v) {
+  std::string d = v.dump();
+  if (d.size() > 60) d = d.substr(0, 57) + "...";
+  return one_line(d);
+}
+
+std::string entry_field(size_t k, const char* key) {
+  return "images[" + std::to_string(k) + "]." + key;
+}
+
+// Reads "width"/"height": a positive integer of at least kMinSide.
+int read_side(const nlohmann::json& m, const std::string& mp, const char* key) {
+  auto it = m.find(key);
+  if (it == m.end()) throw InputError(where(mp, key, "missing; expected a positive integer >= 6"));
+  if (!it->is_number_integer())
+    throw InputError(where(mp, key, "expected a positive integer >= 6, got " + describe(*it)));
+  long long v;
+  if (it->is_number_unsigned()) {
+    uint64_t u = it->get<uint64_t>();
+    v = u > uint64_t(std::numeric_limits<long long>::max()) ? std::numeric_limits<long long>::max()
+                                                            : (long long)u;
+  } else {
+    v = it->get<long long>();
+  }
+  if (v <= 0) throw InputError(where(mp, key, "expected a positive integer >= 6, got " + std::to_string(v)));
+  if (v < kMinSide)
+    throw InputError(where(mp, key, "expected at least 6 pixels (one 6x6 patch), got " + std::to_string(v)));
+  if (v > kMaxSide)
+    throw InputError(where(mp, key, "expected at most " + std::to_string(kMaxSide) + " pixels, got " +
+                                        std::to_string(v)));
+  return int(v);
+}
+
+// True when `p` (absolute, canonical) lies inside `root` (absolute, canonical).
+bool inside(const fs::path& root, const fs::path& p) {
+  auto r = root.begin(), re = root.end();
+  auto q = p.begin(), qe = p.end();
+  // A trailing empty component ("dir/") is not a real component.
+  for (; r != re; ++r, ++q) {
+    if (r->empty()) continue;
+    if (q == qe || *q != *r) return false;
+  }
+  return true;
+}
+
+// Checks that a manifest file entry is a relative path staying inside `dir`;
+// returns its canonical location (used to find duplicates).
+fs::path check_entry_path(const fs::path& dir_canon, const fs::path& dir, const std::string& file,
+                          const std::string& mp, const std::string& field) {
+  if (file.empty()) throw InputError(where(mp, field, "expected a non-empty relative file name"));
+  if (file.find('\0') != std::string::npos)
+    throw InputError(where(mp, field, "expected a file name without NUL characters"));
+  fs::path p(file);
+  if (p.is_absolute() || p.has_root_directory() || p.has_root_name())
+    throw InputError(where(mp, field, "expected a path relative to the database directory, got absolute " +
+                                          quote_str(file)));
+  fs::path norm = p.lexically_normal();
+  if (norm.empty() || norm == "." || *norm.begin() == "..")
+    throw InputError(where(mp, field, "expected a file inside the database directory, got " + quote_str(file)));
+  std::error_code ec;
+  fs::path canon = fs::weakly_canonical(dir / norm, ec);
+  if (ec) throw InputError(where(mp, field, "cannot resolve " + quote_str(file) + ": " + one_line(ec.message())));
+  if (!inside(dir_canon, canon))
+    throw InputError(where(mp, field, "expected a file inside the database directory, but " + quote_str(file) +
+                                          " resolves to " + quote_str(canon.string())));
+  return canon;
+}
+
+std::string read_manifest_text(const fs::path& dir, const fs::path& manifest) {
+  const std::string mp = manifest.string();
+  std::error_code ec;
+  if (!fs::exists(dir, ec))
+    throw InputError(where(mp, "", "mouth database directory " + quote_str(dir.string()) +
+                                       " does not exist (expected a directory holding manifest.json)"));
+  if (!fs::is_directory(dir, ec))
+    throw InputError(where(mp, "", quote_str(dir.string()) +
+                                       " is not a directory (expected a mouth database directory)"));
+  if (!fs::exists(manifest, ec)) throw InputError(where(mp, "", "no such file (expected the database manifest)"));
+  if (!fs::is_regular_file(manifest, ec))
+    throw InputError(where(mp, "", "not a regular file (expected the database manifest)"));
+  std::ifstream f(manifest, std::ios::binary);
+  if (!f) throw InputError(where(mp, "", "cannot open file for reading"));
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  if (f.bad()) throw InputError(where(mp, "", "cannot read file"));
+  return ss.str();
+}
+
+// Runs job(i) for i in [0, n) on a few threads. job returns an error message
+// (empty when it succeeded). Returns the error of the lowest failing index,
+// or the empty string, independent of the scheduling.
+template <class Job>
+std::pair<size_t, std::string> parallel_for_first_error(size_t n, Job job) {
+  const unsigned nt = io_threads(n);
+  std::atomic<size_t> next{0};
+  std::atomic<size_t> first_fail{n};
+  std::vector<std::string> err(nt);
+  std::vector<size_t> err_at(nt, n);
+  auto worker = [&](unsigned t) {
+    for (;;) {
+      size_t i = next.fetch_add(1);
+      // Indices are handed out in increasing order, so once one is beyond the
+      // lowest known failure nothing lower can come any more.
+      if (i >= n || i > first_fail.load()) return;
+      std::string e;
+      try {
+        e = job(i);
+      } catch (const std::exception& ex) {
+        e = one_line(ex.what());
+        if (e.empty()) e = "unexpected error";
+      } catch (...) {
+        e = "unexpected error";
+      }
+      if (!e.empty()) {
+        if (i < err_at[t]) {
+          err_at[t] = i;
+          err[t] = std::move(e);
+        }
+        size_t cur = first_fail.load();
+        while (i < cur && !first_fail.compare_exchange_weak(cur, i)) {
+        }
+      }
+    }
+  };
+  if (nt == 1) {
+    worker(0);
+  } else {
+    std::vector<std::thread> th;
+    th.reserve(nt);
+    for (unsigned t = 0; t < nt; ++t) th.emplace_back(worker, t);
+    for (auto& x : th) x.join();
+  }
+  size_t best = n;
+  std::string msg;
+  for (unsigned t = 0; t < nt; ++t)
+    if (err_at[t] < best) {
+      best = err_at[t];
+      msg = err[t];
+    }
+  return {best, msg};
+}
+
+}  // namespace
+
+MouthDb load_mouth_db(const fs::path& dir) {
+  const fs::path manifest = dir / "manifest.json";
+  const std::string mp = manifest.string();
+  const std::string text = read_manifest_text(dir, manifest);
+
+  nlohmann::json m;
+  try {
+    m = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(where(mp, "", "invalid JSON at byte " + std::to_string(e.byte) + ": " + one_line(e.what())));
+  }
+  if (!m.is_object()) throw InputError(where(mp, "", "expected a JSON object at the top level, got " + describe(m)));
+
+  auto fmt = m.find("format");
+  if (fmt == m.end()) throw InputError(where(mp, "format", "missing; expected \"innermouth-mouth-db\""));
+  if (!fmt->is_string() || fmt->get<std::string>() != kFormat)
+    throw InputError(where(mp, "format", "expected \"innermouth-mouth-db\", got " + describe(*fmt)));
+
+  auto ver = m.find("version");
+  if (ver == m.end()) throw InputError(where(mp, "version", "missing; expected 1"));
+  const bool is_one = ver->is_number_unsigned() ? ver->get<uint64_t>() == 1
+                      : ver->is_number_integer()  ? ver->get<long long>() == 1
+                                                  : false;
+  if (!is_one)
+    throw InputError(where(mp, "version", "expected 1, got " + describe(*ver)));
+
+  MouthDb db;
+  db.dir = dir;
+  db.width = read_side(m, mp, "width");
+  db.height = read_side(m, mp, "height");
+
+  auto imgs = m.find("images");
+  if (imgs == m.end()) throw InputError(where(mp, "images", "missing; expected a non-empty array of images"));
+  if (!imgs->is_array()) throw InputError(where(mp, "images", "expected an array of images, got " + describe(*imgs)));
+  if (imgs->empty()) throw InputError(where(mp, "images", "zero images; expected at least one"));
+
+  std::error_code ec;
+  fs::path dir_canon = fs::weakly_canonical(fs::absolute(dir, ec), ec);
+  if (ec) throw InputError(where(mp, "", "cannot resolve the database directory: " + one_line(ec.message())));
+
+  std::map<std::string, size_t> seen;  // canonical path -> first entry index
+  std::vector<fs::path> paths;
+  db.entries.reserve(imgs->size());
+  paths.reserve(imgs->size());
+  for (size_t k = 0; k < imgs->size(); ++k) {
+    const nlohmann::json& e = (*imgs)[k];
+    const std::string base = "images[" + std::to_string(k) + "]";
+    if (!e.is_object()) throw InputError(where(mp, base, "expected an object with a \"file\" string, got " + describe(e)));
+    MouthDbEntry ent;
+    auto f = e.find("file");
+    if (f == e.end()) throw InputError(where(mp, entry_field(k, "file"), "missing; expected a file name string"));
+    if (!f->is_string())
+      throw InputError(where(mp, entry_field(k, "file"), "expected a file name string, got " + describe(*f)));
+    ent.file = f->get<std::string>();
+    for (const char* key : {"subject", "label"}) {
+      auto s = e.find(key);
+      if (s == e.end()) continue;
+      if (!s->is_string()) throw InputError(where(mp, entry_field(k, key), "expected a string, got " + describe(*s)));
+      (std::string(key) == "subject" ? ent.subject : ent.label) = s->get<std::string>();
+    }
+    fs::path canon = check_entry_path(dir_canon, dir, ent.file, mp, entry_field(k, "file"));
+    auto [it, fresh] = seen.emplace(canon.string(), k);
+    if (!fresh)
+      throw InputError(where(mp, entry_field(k, "file"), "expected each image once, but " + quote_str(ent.file) +
+                                                           " is also images[" + std::to_string(it->second) + "].file"));
+    paths.push_back(dir / fs::path(ent.file).lexically_normal());
+    db.entries.push_back(std::move(ent));
+  }
+
+  const size_t n = db.entries.size();
+  const size_t bytes = db.image_bytes();
+  try {
+    db.rgba.assign(n * bytes, 0);
+  } catch (const std::bad_alloc&) {
+    throw InputError(where(mp, "images", "not enough memory for " + std::to_string(n) + " images of " +
+                                             std::to_string(db.width) + "x" + std::to_string(db.height)));
+  }
+  auto [bad, msg] = parallel_for_first_error(n, [&](size_t k) -> std::string {
+    Rgba8Image img;
+    try {
+      img = read_image(paths[k]);
+    } catch (const InputError& e) {
+      return where(mp, entry_field(k, "file"), "cannot load image (" + one_line(e.what()) + ")");
+    }
+    if (img.width != db.width || img.height != db.height)
+      return where(mp, entry_field(k, "file"),
+                   "image " + paths[k].string() + " has the wrong size: expected " + std::to_string(db.width) + "x" +
+                       std::to_string(db.height) + ", got " + std::to_string(img.width) + "x" +
+                       std::to_string(img.height));
+    std::copy(img.px.begin(), img.px.end(), db.rgba.begin() + std::ptrdiff_t(k * bytes));
+    return {};
+  });
+  if (bad < n) {
+    // Errors from outside read_image (e.g. bad_alloc) come without a location.
+    if (msg.rfind(mp, 0) != 0) msg = where(mp, entry_field(bad, "file"), msg);
+    throw InputError(msg);
+  }
+  return db;
+}
+
+void write_mouth_db(const fs::path& dir, const MouthDb& db) {
+  const fs::path manifest = dir / "manifest.json";
+  const std::string mp = manifest.string();
+  if (db.width < kMinSide || db.height < kMinSide || db.width > kMaxSide || db.height > kMaxSide)
+    throw InputError(where(mp, "width", "cannot write a database of " + std::to_string(db.width) + "x" +
+                                            std::to_string(db.height) + " images (expected sides 6.." +
+                                            std::to_string(kMaxSide) + ")"));
+  if (db.entries.empty()) throw InputError(where(mp, "images", "cannot write a database of zero images"));
+  if (db.rgba.size() != db.entries.size() * db.image_bytes())
+    throw InputError(where(mp, "images", "in-memory database holds " + std::to_string(db.rgba.size()) +
+                                             " bytes, expected " +
+                                             std::to_string(db.entries.size() * db.image_bytes())));
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw InputError(where(dir.string(), "", "cannot create the database directory: " + one_line(ec.message())));
+  fs::path dir_canon = fs::weakly_canonical(fs::absolute(dir, ec), ec);
+  if (ec) throw InputError(where(dir.string(), "", "cannot resolve the database directory: " + one_line(ec.message())));
+
+  std::map<std::string, size_t> seen;
+  std::vector<fs::path> paths;
+  for (size_t k = 0; k < db.entries.size(); ++k) {
+    fs::path canon = check_entry_path(dir_canon, dir, db.entries[k].file, mp, entry_field(k, "file"));
+    auto [it, fresh] = seen.emplace(canon.string(), k);
+    if (!fresh)
+      throw InputError(where(mp, entry_field(k, "file"), "expected each image once, but " +
+                                                           quote_str(db.entries[k].file) + " is also images[" +
+                                                           std::to_string(it->second) + "].file"));
+    fs::path p = dir / fs::path(db.entries[k].file).lexically_normal();
+    if (p.has_parent_path() && p.parent_path() != dir) {
+      fs::create_directories(p.parent_path(), ec);
+      if (ec) throw InputError(where(p.parent_path().string(), "", "cannot create directory: " + one_line(ec.message())));
+    }
+    paths.push_back(std::move(p));
+  }
+
+  const size_t bytes = db.image_bytes();
+  auto [bad, msg] = parallel_for_first_error(db.entries.size(), [&](size_t k) -> std::string {
+    Rgba8Image img(db.width, db.height);
+    std::copy(db.rgba.begin() + std::ptrdiff_t(k * bytes), db.rgba.begin() + std::ptrdiff_t((k + 1) * bytes),
+              img.px.begin());
+    write_image_atomic(paths[k], img);
+    return {};
+  });
+  if (bad < db.entries.size()) throw InputError(msg);
+
+  // The manifest goes last, so an interrupted write never leaves a manifest
+  // that points at missing images.
+  nlohmann::ordered_json j;
+  j["format"] = kFormat;
+  j["version"] = 1;
+  j["width"] = db.width;
+  j["height"] = db.height;
+  nlohmann::ordered_json arr = nlohmann::ordered_json::array();
+  for (const auto& e : db.entries) {
+    nlohmann::ordered_json o;
+    o["file"] = e.file;
+    o["subject"] = e.subject;
+    o["label"] = e.label;
+    arr.push_back(std::move(o));
+  }
+  j["images"] = std::move(arr);
+  std::string text;
+  try {
+    text = j.dump(2) + "\n";
+  } catch (const nlohmann::json::type_error& e) {  // invalid UTF-8 in a name
+    throw InputError(where(mp, "images", "cannot encode the manifest: " + one_line(e.what())));
+  }
+  write_text_atomic(manifest, text);
+}
+
+}  // namespace im

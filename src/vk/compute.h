@@ -1,0 +1,42 @@
+// One compute kernel = one embedded SPIR-V module, its descriptor-set layout
+// (set 0, bindings 0..n-1 of the given types) and a push-constant block.
+#pragma once
+#include <vulkan/vulkan.h>
+
+#include <string>
+#include <vector>
+
+namespace im::vk {
+
+class Context;
+
+class Kernel {
+ public:
+  // `shader`: embedded name, e.g. "patch_search.comp". `bindings[i]` is the
+  // descriptor type of binding i. `push_bytes`: size of the push-constant
+  // block (0 for none). `spec`: values of specialization constants 0..k-1.
+  Kernel(const Context& ctx, const std::string& shader, std::vector<VkDescriptorType> bindings,
+         uint32_t push_bytes, std::vector<uint32_t> spec = {});
+  ~Kernel();
+  Kernel(const Kernel&) = delete;
+  Kernel& operator=(const Kernel&) = delete;
+
+  VkPipeline pipeline() const { return pipeline_; }
+  VkPipelineLayout layout() const { return layout_; }
+  VkDescriptorSetLayout set_layout() const { return set_layout_; }
+  const std::vector<VkDescriptorType>& bindings() const { return bindings_; }
+  uint32_t push_bytes() const { return push_bytes_; }
+  const std::string& name() const { return name_; }
+
+ private:
+  VkDevice device_ = VK_NULL_HANDLE;
+  std::string name_;
+  std::vector<VkDescriptorType> bindings_;
+  uint32_t push_bytes_ = 0;
+  VkShaderModule module_ = VK_NULL_HANDLE;
+  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkPipeline pipeline_ = VK_NULL_HANDLE;
+};
+
+}  // namespace im::vk

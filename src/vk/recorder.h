@@ -1,0 +1,94 @@
+// Records uploads, dispatches, barriers, timestamps and downloads into one
+// command buffer and submits once (never vkQueueWaitIdle per dispatch).
+//
+//   Recorder rec(ctx);
+//   rec.upload(buf, data, bytes);             // staged; copied at execution
+//   rec.timestamp("search");
+//   rec.dispatch(kernel, {Binding::buffer(buf), Binding::texel(view)}, &pc, sizeof pc, gx, gy);
+//   rec.download(out, host_ptr, bytes);       // host_ptr filled by submit()
+//   rec.submit();                             // waits; then stage_ms() etc.
+//
+// A global memory barrier is placed after every transfer and dispatch, so
+// each operation sees the results of all earlier ones.
+#pragma once
+#include <vulkan/vulkan.h>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "vk/resources.h"
+
+namespace im::vk {
+
+class Context;
+class Kernel;
+
+struct Binding {
+  VkBuffer buffer = VK_NULL_HANDLE;
+  VkBufferView view = VK_NULL_HANDLE;
+  size_t offset = 0, range = VK_WHOLE_SIZE;
+  static Binding buffer_of(const Buffer& b, size_t offset = 0, size_t range = VK_WHOLE_SIZE) {
+    return {b.handle(), VK_NULL_HANDLE, offset, range};
+  }
+  static Binding texel(const BufferView& v) { return {VK_NULL_HANDLE, v.handle(), 0, 0}; }
+};
+
+class Recorder {
+ public:
+  explicit Recorder(const Context& ctx, uint32_t max_timestamps = 64);
+  ~Recorder();
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+
+  // Copies `bytes` from `src` now into a staging buffer; the copy into `dst`
+  // at `dst_offset` happens in order with the other recorded work.
+  void upload(const Buffer& dst, const void* src, size_t bytes, size_t dst_offset = 0);
+  void fill(const Buffer& dst, uint32_t value, size_t offset = 0, size_t bytes = VK_WHOLE_SIZE);
+  void dispatch(const Kernel& k, const std::vector<Binding>& bindings, const void* push, size_t push_bytes,
+                uint32_t gx, uint32_t gy = 1, uint32_t gz = 1);
+  // `dst` is written when submit() returns.
+  void download(const Buffer& src, void* dst, size_t bytes, size_t src_offset = 0);
+  // Marks a point in GPU time; stage i is the time between mark i and mark
+  // i+1 (the last stage ends at submit).
+  void timestamp(const std::string& label);
+
+  // Ends, submits, waits, fills downloads and reads timestamps. The
+  // recorder can then be reused (it starts a new command buffer).
+  void submit();
+
+  struct Stage {
+    std::string label;
+    double ms;
+  };
+  // GPU time per marked stage of the last submit (empty when the device has
+  // no timestamp support on this queue).
+  const std::vector<Stage>& stages() const { return stages_; }
+  double gpu_ms_total() const;
+
+ private:
+  void begin();
+  void barrier();
+  void reset_pools();
+
+  const Context& ctx_;
+  VkCommandPool pool_ = VK_NULL_HANDLE;
+  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
+  VkFence fence_ = VK_NULL_HANDLE;
+  VkQueryPool queries_ = VK_NULL_HANDLE;
+  uint32_t max_ts_ = 0;
+  std::vector<VkDescriptorPool> desc_pools_;
+  uint32_t sets_in_pool_ = 0;
+  std::vector<Buffer> staging_;
+  struct PendingDownload {
+    size_t staging;
+    void* dst;
+    size_t bytes;
+  };
+  std::vector<PendingDownload> downloads_;
+  std::vector<std::string> labels_;
+  std::vector<Stage> stages_;
+  bool recording_ = false;
+};
+
+}  // namespace im::vk

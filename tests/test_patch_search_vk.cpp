@@ -1,0 +1,201 @@
+// The Vulkan patch search and blending against the CPU references, at
+// awkward and full sizes, with ties; validation layer on (VkTest).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "detail/blend.h"
+#include "detail/patch_search.h"
+#include "detail/patch_search_vk.h"
+#include "test_support.h"
+
+namespace im {
+namespace {
+
+using test::ctx;
+
+// Fast deterministic filler for large databases (xorshift64*).
+std::vector<uint8_t> noise(size_t bytes, uint64_t seed) {
+  std::vector<uint8_t> v(bytes);
+  uint64_t s = seed * 0x9E3779B97F4A7C15ull + 1;
+  size_t i = 0;
+  for (; i + 8 <= bytes; i += 8) {
+    s ^= s >> 12; s ^= s << 25; s ^= s >> 27;
+    uint64_t r = s * 2685821657736338717ull;
+    std::memcpy(v.data() + i, &r, 8);
+  }
+  for (; i < bytes; ++i) v[i] = uint8_t(i * 131 + seed);
+  return v;
+}
+
+std::vector<PatchPos> all_patches(const Grid& g) {
+  std::vector<PatchPos> q;
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c) q.push_back({c, r});
+  return q;
+}
+
+void expect_same(const std::vector<NnfEntry>& got, const std::vector<NnfEntry>& want) {
+  ASSERT_EQ(got.size(), want.size());
+  int bad = 0;
+  for (size_t i = 0; i < got.size(); ++i)
+    if (!(got[i] == want[i]) && bad++ < 5)
+      ADD_FAILURE() << "query (" << want[i].col << "," << want[i].row << "): got image " << got[i].image << " ("
+                    << got[i].src_col << "," << got[i].src_row << ") cost " << got[i].cost << ", want image "
+                    << want[i].image << " (" << want[i].src_col << "," << want[i].src_row << ") cost "
+                    << want[i].cost;
+  EXPECT_EQ(bad, 0);
+}
+
+class VkPatchSearchTest : public test::VkTest {};
+
+TEST_F(VkPatchSearchTest, RandomAwkwardSizeAllPatchesEqualsNaive) {
+  const int W = 37, H = 29, N = 13;
+  auto db = noise(size_t(N) * W * H * 4, 1);
+  auto q = noise(size_t(W) * H * 4, 2);
+  MouthDbView v{W, H, N, db.data()};
+  auto queries = all_patches(Grid::for_size(W, H));
+  for (int ips : {1, 4, 16}) {
+    VkPatchSearch s(ctx(), v, ips);
+    expect_same(s.search(q.data(), queries), patch_search_naive(v, q.data(), queries));
+  }
+}
+
+TEST_F(VkPatchSearchTest, TiesGoToLowestImageRowCol) {
+  // Database of flat colours and duplicates: many exact ties, including cost 0.
+  const int W = 44, H = 23, N = 9;
+  std::vector<uint8_t> db(size_t(N) * W * H * 4);
+  auto base = noise(size_t(W) * H * 4, 7);
+  for (int i = 0; i < N; ++i) {
+    uint8_t* im = db.data() + size_t(i) * W * H * 4;
+    if (i % 3 == 0) std::memset(im, 90, size_t(W) * H * 4);    // flat: every position ties
+    else std::memcpy(im, base.data(), base.size());            // duplicates of one image
+  }
+  MouthDbView v{W, H, N, db.data()};
+  auto queries = all_patches(Grid::for_size(W, H));
+  VkPatchSearch s(ctx(), v, 2);
+  auto flat = std::vector<uint8_t>(size_t(W) * H * 4, 90);
+  auto a = s.search(flat.data(), queries);
+  expect_same(a, patch_search_naive(v, flat.data(), queries));
+  for (const NnfEntry& e : a) {  // cost 0 at image 0, the lowest valid row and col of the window
+    EXPECT_EQ(e.cost, 0u);
+    EXPECT_EQ(e.image, 0);
+    EXPECT_EQ(e.src_row, std::max(0, e.row - 2));
+    EXPECT_EQ(e.src_col, std::max(0, e.col - 2));
+  }
+  auto b = s.search(base.data(), queries);  // the query is database images 1, 2, 4, ...
+  expect_same(b, patch_search_naive(v, base.data(), queries));
+  for (const NnfEntry& e : b) EXPECT_EQ(e.cost, 0u);
+}
+
+TEST_F(VkPatchSearchTest, StructuredGradientsAndDuplicateQueries) {
+  const int W = 61, H = 47, N = 21;
+  std::vector<uint8_t> db(size_t(N) * W * H * 4);
+  for (int i = 0; i < N; ++i)
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        uint8_t* p = db.data() + ((size_t(i) * H + y) * W + x) * 4;
+        p[0] = uint8_t(x * 4 + i);
+        p[1] = uint8_t(y * 5 + 3 * i);
+        p[2] = uint8_t((x + y) * (i % 4));
+        p[3] = uint8_t(i * 17);
+      }
+  std::vector<uint8_t> q(db.begin() + size_t(5) * W * H * 4, db.begin() + size_t(6) * W * H * 4);
+  for (size_t k = 0; k < q.size(); k += 4) q[k] = uint8_t(q[k] + 3);
+  MouthDbView v{W, H, N, db.data()};
+  Grid g = Grid::for_size(W, H);
+  std::vector<PatchPos> queries = {{0, 0}, {g.cols - 1, g.rows - 1}, {5, 5}, {5, 5}, {g.cols - 1, 0}, {0, g.rows - 1},
+                                   {6, 5}, {7, 5}, {9, 5}, {1, 3}};
+  VkPatchSearch s(ctx(), v, 3);
+  expect_same(s.search(q.data(), queries), patch_search_naive(v, q.data(), queries));
+}
+
+TEST_F(VkPatchSearchTest, FullSize2213EqualsCpuReference) {
+  const int W = 241, H = 201, N = 2213;
+  auto db = noise(size_t(N) * W * H * 4, 11);
+  // Duplicate some images so ties across images happen at full size.
+  for (int i : {100, 1500, 2212}) std::memcpy(db.data() + size_t(i) * W * H * 4, db.data() + size_t(40) * W * H * 4, size_t(W) * H * 4);
+  std::vector<uint8_t> q(db.begin() + size_t(40) * W * H * 4, db.begin() + size_t(41) * W * H * 4);
+  auto nq = noise(size_t(W) * H * 4, 12);
+  for (size_t k = 0; k < q.size() / 2; ++k) q[k] = nq[k];  // top half noise, bottom half = image 40 exactly
+  MouthDbView v{W, H, N, db.data()};
+  Grid g = Grid::for_size(W, H);
+  std::vector<PatchPos> queries;
+  for (int r = 0; r < g.rows; r += 3)
+    for (int c = (r % 2); c < g.cols; c += 4) queries.push_back({c, r});
+  VkPatchSearch s(ctx(), v);
+  auto got = s.search(q.data(), queries);
+  CpuPatchSearch cpu(v);
+  expect_same(got, cpu.search(q.data(), queries));
+  // And the plain definition on a subset (it is slow).
+  std::vector<PatchPos> few(queries.begin(), queries.begin() + 12);
+  few.push_back({g.cols - 1, g.rows - 1});
+  auto got_few = s.search(q.data(), few);
+  expect_same(got_few, patch_search_naive(v, q.data(), few));
+  int zero = 0;
+  for (const NnfEntry& e : got)
+    if (e.row >= g.rows / 2 + 2) {
+      EXPECT_EQ(e.cost, 0u);
+      EXPECT_EQ(e.image, 40);  // lowest of the four identical images
+      ++zero;
+    }
+  EXPECT_GT(zero, 50);
+}
+
+TEST_F(VkPatchSearchTest, N4096SpansSeveralChunks) {
+  const int W = 241, H = 201, N = 4096;  // 794 MB of RGBA8: over one texel-buffer view on lavapipe
+  auto db = noise(size_t(N) * W * H * 4, 21);
+  auto q = noise(size_t(W) * H * 4, 22);
+  std::memcpy(db.data() + size_t(4000) * W * H * 4, q.data(), q.size());  // exact match far in the last chunk
+  MouthDbView v{W, H, N, db.data()};
+  Grid g = Grid::for_size(W, H);
+  std::vector<PatchPos> queries = {{0, 0}, {40, 30}, {41, 30}, {g.cols - 1, g.rows - 1}, {77, 2}};
+  VkPatchSearch s(ctx(), v);
+  if (ctx().props().limits.maxTexelBufferElements < size_t(N) * W * H) EXPECT_GT(s.chunks(), 1);
+  auto got = s.search(q.data(), queries);
+  CpuPatchSearch cpu(v);
+  expect_same(got, cpu.search(q.data(), queries));
+  for (const NnfEntry& e : got) {
+    EXPECT_EQ(e.image, 4000);
+    EXPECT_EQ(e.cost, 0u);
+    EXPECT_EQ(e.src_col, e.col);
+    EXPECT_EQ(e.src_row, e.row);
+  }
+}
+
+TEST_F(VkPatchSearchTest, BlendEqualsCpuReference) {
+  for (auto [W, H, N] : {std::tuple{37, 29, 5}, std::tuple{241, 201, 40}}) {
+    auto db = noise(size_t(N) * W * H * 4, 31 + W);
+    auto qv = noise(size_t(W) * H * 4, 32 + W);
+    Rgba8Image input(W, H);
+    input.px = qv;
+    MouthDbView v{W, H, N, db.data()};
+    Grid g = Grid::for_size(W, H);
+    // A mask blob: searched patches are those touching it.
+    std::vector<uint8_t> mask(size_t(W) * H, 0);
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        double dx = (x - W * 0.45) / (W * 0.3), dy = (y - H * 0.5) / (H * 0.25);
+        if (dx * dx + dy * dy < 1) mask[size_t(y) * W + x] = 255;
+      }
+    auto queries = searched_patches(g, mask.data());
+    ASSERT_FALSE(queries.empty());
+    VkPatchSearch s(ctx(), v);
+    auto nnf = s.search(input.px.data(), queries);
+    std::vector<uint8_t> cov_gpu, cov_cpu;
+    Rgba8Image a = s.blend(input, nnf, &cov_gpu);
+    Rgba8Image b = blend_patches_cpu(input, v, nnf, &cov_cpu);
+    EXPECT_EQ(cov_gpu, cov_cpu);
+    ASSERT_EQ(a.px.size(), b.px.size());
+    int maxd = 0;
+    for (size_t i = 0; i < a.px.size(); ++i) maxd = std::max(maxd, std::abs(int(a.px[i]) - int(b.px[i])));
+    EXPECT_LE(maxd, 1) << W << "x" << H;
+    EXPECT_TRUE(a.px == b.px) << "integer blending should be bit-equal";
+    for (size_t i = 0; i < cov_gpu.size(); ++i)
+      if (!cov_gpu[i]) ASSERT_EQ(std::memcmp(a.px.data() + 4 * i, input.px.data() + 4 * i, 4), 0);
+  }
+}
+
+}  // namespace
+}  // namespace im
