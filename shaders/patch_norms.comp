@@ -4,7 +4,7 @@
 // < 2^24). norms[(image * rows + row) * cols + col].
 #include "patch_search_config.h"
 layout(local_size_x = PS_LOCAL_1D) in;
-layout(binding = 0) uniform usamplerBuffer db;  // R32_UINT: packed RGBA8, chunk images
+layout(binding = 0) uniform usamplerBuffer db;  // R32_UINT: packed RGBA8 in the chunk layout (patch_search_config.h)
 layout(std430, binding = 1) writeonly buffer Norms { float norms[]; };
 layout(push_constant) uniform PC { PS_PC_FIELDS } pc;
 
@@ -14,11 +14,12 @@ void main() {
   int img = int(gl_GlobalInvocationID.y);
   if (cell >= cells || img >= pc.chunk_images) return;
   int c = cell % pc.cols, r = cell / pc.cols;
-  int base = img * pc.width * pc.height + (3 * r) * pc.width + 3 * c;
+  int base = img * pc.image_stride + (3 * r) * pc.pitch + PS_MARGIN + 3 * c;
   float s = 0.0;
   for (int y = 0; y < 6; ++y)
     for (int x = 0; x < 6; ++x) {
-      uint p = texelFetch(db, base + y * pc.width + x).r; vec3 d = vec3(float(p & 0xffu), float((p >> 8) & 0xffu), float((p >> 16) & 0xffu));
+      uint p = texelFetch(db, base + y * pc.pitch + x).r;
+      vec3 d = vec3(float(p & 0xffu), float((p >> 8) & 0xffu), float((p >> 16) & 0xffu));
       s += dot(d, d);
     }
   norms[img * cells + cell] = s;

@@ -6,18 +6,28 @@
 // Query patches handled by one invocation: a run of PS_RUN horizontally
 // adjacent query patches in one grid row shares one fetched window of
 // 18 x (3*PS_RUN + 15) database pixels (each pixel fetched once).
-#define PS_RUN 3
+#define PS_RUN 4
 // Invocations per workgroup along x (= database image slots). lavapipe runs
 // 8 lanes a SIMD group.
 #define PS_LOCAL_X 8
 // Invocations per workgroup of the norms and reduce kernels.
 #define PS_LOCAL_1D 64
 
-// Push constants of patch_search.comp (16 ints, 64 bytes).
+// Device layout of the database (one chunk): image i, pixel (x, y) is the
+// packed RGBA8 word at  i * image_stride + y * pitch + PS_MARGIN + x.
+// pitch and image_stride are multiples of 4 and the margins keep every
+// search window inside the image's own words, so the search can fetch
+// aligned groups of 4 pixels (one R32G32B32A32_UINT texel) with no clamping.
+// Margin words are zero and only feed candidates outside the grid, which are
+// skipped.
+#define PS_MARGIN 8
+#define PS_MARGIN_RIGHT 16
+
+// Push constants of the patch search kernels (16 ints, 64 bytes).
 #define PS_PC_FIELDS \
   int width; int height; int cols; int rows; \
   int chunk_images; int chunk_first_image; int images_per_slot; int slots_total; \
-  int chunk_first_slot; int n_runs; int pad0; int pad1; \
-  int pad2; int pad3; int pad4; int pad5;
+  int chunk_first_slot; int n_runs; int run_offset; int pitch; \
+  int image_stride; int pad0; int pad1; int pad2;
 
 #endif

@@ -22,7 +22,7 @@ struct ReducePC {
   int n_queries, slots_total, pad0, pad1;
 };
 struct GatherPC {
-  int width, height, n_queries, chunk_first_image, chunk_images, pad0, pad1, pad2;
+  int width, height, n_queries, chunk_first_image, chunk_images, pitch, image_stride, pad0;
 };
 struct BlendPC {
   int width, height, cols, rows;
@@ -38,15 +38,16 @@ double ms_since(Clock::time_point t) { return std::chrono::duration<double, std:
 struct VkPatchSearch::Impl {
   vk::Context& ctx;
   int W, H, N, cols, rows, per_slot;
+  int pitch, image_stride;  // device layout in words (patch_search_config.h)
   struct Chunk {
     int first, count, first_slot, slots;
     vk::Buffer images, norms;
-    vk::BufferView images_view, norms_view;
+    vk::BufferView images_view4, images_view, norms_view;  // 4-pixel texels, 1-pixel texels, |d|^2
   };
   std::vector<Chunk> chunks;
   int slots_total = 0;
   double upload_ms = 0;
-  vk::Kernel norms_k, search_k, reduce_k, gather_k, blend_k;
+  vk::Kernel norms_k, search_k[4], reduce_k, gather_k, blend_k;
 
   Impl(vk::Context& c, const MouthDbView& db, int ips)
       : ctx(c),
@@ -56,11 +57,7 @@ struct VkPatchSearch::Impl {
         per_slot(ips),
         norms_k(c, "patch_norms.comp",
                 {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}, sizeof(SearchPC)),
-        search_k(c, "patch_search.comp",
-                 {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                  VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-                 sizeof(SearchPC)),
+        search_k{search_kernel(c, 0), search_kernel(c, 1), search_kernel(c, 2), search_kernel(c, 3)},
         reduce_k(c, "patch_reduce.comp",
                  {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                   VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
@@ -83,7 +80,9 @@ struct VkPatchSearch::Impl {
     if (per_slot < 1 || per_slot > 1024) throw std::invalid_argument("VkPatchSearch: images_per_slot out of range");
     const auto& lim = ctx.props().limits;
     size_t px = size_t(W) * H, cells = size_t(cols) * rows;
-    size_t by_texels = lim.maxTexelBufferElements / px;
+    pitch = (PS_MARGIN + W + PS_MARGIN_RIGHT + 3) / 4 * 4;
+    image_stride = pitch * H;
+    size_t by_texels = lim.maxTexelBufferElements / size_t(image_stride);
     size_t by_norms = lim.maxStorageBufferRange / (cells * 4);
     size_t by_dispatch = lim.maxComputeWorkGroupCount[1];  // norms kernel: one image per y
     size_t chunk_max = std::min({by_texels, by_norms, by_dispatch, size_t(1) << 20});
@@ -99,18 +98,29 @@ struct VkPatchSearch::Impl {
       ch.first_slot = slots_total;
       ch.slots = (ch.count + per_slot - 1) / per_slot;
       slots_total += ch.slots;
-      size_t bytes = size_t(ch.count) * px * 4;
+      size_t bytes = size_t(ch.count) * size_t(image_stride) * 4;
       ch.images = vk::Buffer(ctx, bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
       ch.norms = vk::Buffer(ctx, size_t(ch.count) * cells * 4,
                             VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
       ch.images_view = vk::BufferView(ctx, ch.images, VK_FORMAT_R32_UINT, 0, bytes);
+      ch.images_view4 = vk::BufferView(ctx, ch.images, VK_FORMAT_R32G32B32A32_UINT, 0, bytes);
       ch.norms_view = vk::BufferView(ctx, ch.norms, VK_FORMAT_R32_SFLOAT, 0, size_t(ch.count) * cells * 4);
       vk::Recorder rec(ctx);
-      const uint8_t* src = db.rgba + size_t(first) * px * 4;
-      if (ch.images.mapped())
-        std::memcpy(ch.images.mapped(), src, bytes);  // unified memory (lavapipe): no staging copy
-      else
-        rec.upload(ch.images, src, bytes);
+      // Re-lay rows at the padded pitch with zero margins.
+      std::vector<uint8_t> staging;
+      uint8_t* dst = static_cast<uint8_t*>(ch.images.mapped());  // unified memory (lavapipe): write in place
+      if (!dst) {
+        staging.resize(bytes);
+        dst = staging.data();
+      }
+      std::memset(dst, 0, bytes);
+      for (int i = 0; i < ch.count; ++i) {
+        const uint8_t* im = db.rgba + size_t(first + i) * px * 4;
+        for (int y = 0; y < H; ++y)
+          std::memcpy(dst + (size_t(i) * image_stride + size_t(y) * pitch + PS_MARGIN) * 4, im + size_t(y) * W * 4,
+                      size_t(W) * 4);
+      }
+      if (!staging.empty()) rec.upload(ch.images, staging.data(), bytes);
       SearchPC pc{};
       fill_pc(pc, ch);
       rec.dispatch(norms_k, {vk::Binding::texel(ch.images_view), vk::Binding::buffer_of(ch.norms)}, &pc, sizeof pc,
@@ -131,6 +141,16 @@ struct VkPatchSearch::Impl {
     pc.images_per_slot = per_slot;
     pc.slots_total = 0;  // set by caller
     pc.chunk_first_slot = ch.first_slot;
+    pc.pitch = pitch;
+    pc.image_stride = image_stride;
+  }
+
+  static vk::Kernel search_kernel(vk::Context& c, int align) {
+    return vk::Kernel(c, "patch_search_a" + std::to_string(align) + ".comp",
+                      {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                       VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                      sizeof(SearchPC));
   }
 };
 
@@ -175,6 +195,12 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
     }
     runs.push_back(r);
   }
+  // Group runs by the alignment class of their window (one kernel each).
+  auto align_of = [](const RunGpu& r) { return (PS_MARGIN + 3 * (r.col0 - 2)) & 3; };
+  std::stable_sort(runs.begin(), runs.end(), [&](const RunGpu& a, const RunGpu& b) { return align_of(a) < align_of(b); });
+  int class_first[5] = {0, 0, 0, 0, 0};
+  for (const RunGpu& r : runs) ++class_first[align_of(r) + 1];
+  for (int a = 0; a < 4; ++a) class_first[a + 1] += class_first[a];
   if (runs.size() > m.ctx.props().limits.maxComputeWorkGroupCount[1])
     throw vk::VulkanError("Vulkan: too many query runs for one dispatch");
   std::vector<int32_t> qpos(uq.size() * 2);
@@ -184,7 +210,7 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
   }
   size_t img_bytes = size_t(m.W) * m.H * 4;
   vk::Buffer qimg(m.ctx, img_bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
-  vk::BufferView qview(m.ctx, qimg, VK_FORMAT_R8G8B8A8_UINT, 0, img_bytes);
+  vk::BufferView qview(m.ctx, qimg, VK_FORMAT_R32_UINT, 0, img_bytes);
   vk::Buffer runs_b(m.ctx, runs.size() * sizeof(RunGpu), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   vk::Buffer qpos_b(m.ctx, qpos.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   size_t partial_bytes = uq.size() * size_t(m.slots_total) * 8;
@@ -197,16 +223,20 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
   rec.upload(qpos_b, qpos.data(), qpos.size() * 4);
   rec.fill(partial, 0xffffffffu);
   rec.timestamp("search");
-  for (const Impl::Chunk& ch : m.chunks) {
-    SearchPC pc{};
-    m.fill_pc(pc, ch);
-    pc.slots_total = m.slots_total;
-    pc.n_runs = int(runs.size());
-    rec.dispatch(m.search_k,
-                 {vk::Binding::texel(ch.images_view), vk::Binding::texel(ch.norms_view), vk::Binding::texel(qview),
-                  vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial)},
-                 &pc, sizeof pc, uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X), uint32_t(runs.size()));
-  }
+  for (const Impl::Chunk& ch : m.chunks)
+    for (int a = 0; a < 4; ++a) {
+      int n_runs = class_first[a + 1] - class_first[a];
+      if (n_runs == 0) continue;
+      SearchPC pc{};
+      m.fill_pc(pc, ch);
+      pc.slots_total = m.slots_total;
+      pc.n_runs = n_runs;
+      pc.run_offset = class_first[a];
+      rec.dispatch(m.search_k[a],
+                   {vk::Binding::texel(ch.images_view4), vk::Binding::texel(ch.norms_view), vk::Binding::texel(qview),
+                    vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial)},
+                   &pc, sizeof pc, uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X), uint32_t(n_runs));
+    }
   rec.timestamp("reduce");
   ReducePC rpc{int(uq.size()), m.slots_total, 0, 0};
   rec.dispatch(m.reduce_k,
@@ -259,7 +289,7 @@ Rgba8Image VkPatchSearch::blend(const Rgba8Image& input, const std::vector<NnfEn
   if (!nnf.empty()) {
     uint32_t gx = uint32_t(std::min<size_t>(nnf.size(), 65535)), gy = uint32_t((nnf.size() + 65534) / 65535);
     for (const Impl::Chunk& ch : m.chunks) {
-      GatherPC pc{m.W, m.H, int(nnf.size()), ch.first, ch.count, 0, 0, 0};
+      GatherPC pc{m.W, m.H, int(nnf.size()), ch.first, ch.count, m.pitch, m.image_stride, 0};
       rec.dispatch(m.gather_k,
                    {vk::Binding::texel(ch.images_view), vk::Binding::buffer_of(sel_b), vk::Binding::buffer_of(patches_b)},
                    &pc, sizeof pc, gx, gy);

@@ -1,0 +1,110 @@
+// Exact 6x6 patch search (method.md). Included by patch_search_a{0,1,2,3}.comp,
+// which fix PS_ALIGN: the window's first pixel sits at word offset PS_ALIGN
+// within its 4-word group (the host dispatches runs by that class).
+//
+// One invocation = one run of PS_RUN adjacent query patches x images_per_slot
+// database images. For each image it fetches the 18-row window once, 4 pixels
+// a fetch, and forms for the 25 grid positions of each query
+// cost = |q|^2 + |d|^2 - 2 q.d. All terms are integers below 2^24, so fp32
+// arithmetic is exact in any order: the result equals the integer SSD bit for
+// bit. All loops are unrolled except the image loop (images_per_slot
+// iterations, far below lavapipe's silent 65,535-iteration cut).
+#extension GL_EXT_control_flow_attributes : require
+#include "patch_search_config.h"
+layout(local_size_x = PS_LOCAL_X) in;
+
+layout(binding = 0) uniform usamplerBuffer db;     // R32G32B32A32_UINT: 4 packed RGBA8 pixels a texel
+layout(binding = 1) uniform samplerBuffer norms;   // R32F: |d|^2 per (image, row, col) of the chunk
+layout(binding = 2) uniform usamplerBuffer query;  // R32_UINT: the query image, packed RGBA8, W*H texels
+struct Run { int col0; int row; int q[PS_RUN]; };  // q[k]: query index of patch (col0+k,row), -1 if not searched
+layout(std430, binding = 3) readonly buffer Runs { Run runs[]; };
+// best per (query, slot): x = cost, y = image << 5 | (a * 5 + b); 0xffffffff when none.
+layout(std430, binding = 4) writeonly buffer Partial { uvec2 partial[]; };
+layout(push_constant) uniform PC { PS_PC_FIELDS } pc;
+
+#define WX (3 * PS_RUN + 15)            // window width in pixels
+#define NQ ((PS_ALIGN + WX + 3) / 4)    // 4-pixel groups fetched per window row
+
+vec3 unpack_rgb(uint p) { return vec3(float(p & 0xffu), float((p >> 8) & 0xffu), float((p >> 16) & 0xffu)); }
+
+void main() {
+  int slot = int(gl_GlobalInvocationID.x);
+  Run run = runs[pc.run_offset + int(gl_WorkGroupID.y)];
+  int first = slot * pc.images_per_slot;
+  int W = pc.width;
+
+  // Query pixels and |q|^2.
+  vec3 q[PS_RUN][36];
+  float qq[PS_RUN];
+  [[unroll]] for (int k = 0; k < PS_RUN; ++k) {
+    qq[k] = 0.0;
+    int qc = min(run.col0 + k, pc.cols - 1);  // inactive k: any valid patch, result unused
+    [[unroll]] for (int v = 0; v < 6; ++v)
+      [[unroll]] for (int u = 0; u < 6; ++u) {
+        vec3 p = unpack_rgb(texelFetch(query, (3 * run.row + v) * W + 3 * qc + u).r);
+        q[k][v * 6 + u] = p;
+        qq[k] += dot(p, p);
+      }
+  }
+  bool rowok[5];
+  [[unroll]] for (int a = 0; a < 5; ++a) rowok[a] = run.row - 2 + a >= 0 && run.row - 2 + a < pc.rows;
+  int colmin = 2 - run.col0;                // b + k >= colmin
+  int colmax = pc.cols - 1 - run.col0 + 2;  // b + k <= colmax
+
+  uint best_cost[PS_RUN];
+  uint best_id[PS_RUN];
+  [[unroll]] for (int k = 0; k < PS_RUN; ++k) { best_cost[k] = 0xffffffffu; best_id[k] = 0xffffffffu; }
+
+  int cells = pc.cols * pc.rows;
+  int y0 = 3 * (run.row - 2);
+  // Word of window pixel (0, 0) minus PS_ALIGN: a multiple of 4.
+  int xword = PS_MARGIN + 3 * (run.col0 - 2) - PS_ALIGN;
+  int n_here = clamp(pc.chunk_images - first, 0, pc.images_per_slot);
+  for (int t = 0; t < n_here; ++t) {
+    int img = first + t;
+    int ibase = img * pc.image_stride + xword;
+    float acc[PS_RUN][25];
+    [[unroll]] for (int k = 0; k < PS_RUN; ++k)
+      [[unroll]] for (int j = 0; j < 25; ++j) acc[k][j] = 0.0;
+
+    [[unroll]] for (int y = 0; y < 18; ++y) {
+      int g4 = (ibase + clamp(y0 + y, 0, pc.height - 1) * pc.pitch) >> 2;
+      uvec4 grp[NQ];
+      [[unroll]] for (int j = 0; j < NQ; ++j) grp[j] = texelFetch(db, g4 + j);
+      vec3 d[WX];
+      [[unroll]] for (int x = 0; x < WX; ++x) d[x] = unpack_rgb(grp[(PS_ALIGN + x) >> 2][(PS_ALIGN + x) & 3]);
+      [[unroll]] for (int a = 0; a < 5; ++a) {
+        int v = y - 3 * a;
+        if (v >= 0 && v < 6) {
+          [[unroll]] for (int k = 0; k < PS_RUN; ++k)
+            [[unroll]] for (int b = 0; b < 5; ++b) {
+              float s = acc[k][a * 5 + b];
+              [[unroll]] for (int u = 0; u < 6; ++u) {
+                vec3 m = q[k][v * 6 + u] * d[3 * (k + b) + u];
+                s += m.x + m.y + m.z;
+              }
+              acc[k][a * 5 + b] = s;
+            }
+        }
+      }
+    }
+    // Candidates in (row, col) order; strict < keeps the lowest image, row, col.
+    int nbase = img * cells + (run.row - 2) * pc.cols + run.col0 - 2;
+    [[unroll]] for (int a = 0; a < 5; ++a) {
+      if (!rowok[a]) continue;
+      [[unroll]] for (int k = 0; k < PS_RUN; ++k)
+        [[unroll]] for (int b = 0; b < 5; ++b) {
+          if (b + k < colmin || b + k > colmax) continue;
+          float dd = texelFetch(norms, nbase + a * pc.cols + b + k).r;
+          uint cost = uint(qq[k] + dd - 2.0 * acc[k][a * 5 + b]);
+          if (cost < best_cost[k]) {
+            best_cost[k] = cost;
+            best_id[k] = uint(pc.chunk_first_image + img) << 5 | uint(a * 5 + b);
+          }
+        }
+    }
+  }
+  if (first >= pc.chunk_images) return;
+  [[unroll]] for (int k = 0; k < PS_RUN; ++k)
+    if (run.q[k] >= 0) partial[run.q[k] * pc.slots_total + pc.chunk_first_slot + slot] = uvec2(best_cost[k], best_id[k]);
+}
