@@ -1,2 +1,60 @@
+// innermouth-bench: throughput of the Detailization kernels, side by side with
+// the CPU reference and OpenCV on the same work, in one run.
+#include <CLI/CLI.hpp>
+
 #include <cstdio>
-int main() { std::puts("innermouth-bench"); return 0; }
+#include <fstream>
+#include <thread>
+
+#include "bench.h"
+#include "core/error.h"
+#include "core/image.h"
+
+using namespace im;
+
+int main(int argc, char** argv) {
+  CLI::App app{"innermouth-bench: patch-search and Poisson throughput (medians of --reps runs after a warm-up)"};
+  app.require_subcommand(1);
+  bench::Options opt;
+  std::string json_path;
+  auto common = [&](CLI::App* s) {
+    s->add_option("--json", json_path, "Also write the results as JSON to FILE");
+    s->add_option("--reps", opt.reps, "Timed runs per figure (median is reported)")->capture_default_str();
+    s->add_option("--device", opt.device, "Vulkan device: name substring or index");
+    s->add_flag("--quick", opt.quick, "Smaller sizes (smoke test)");
+  };
+  auto* ps = app.add_subcommand("patch-search", "Exact 6x6 patch search: Vulkan vs CPU reference vs OpenCV matchTemplate");
+  common(ps);
+  auto* po = app.add_subcommand("poisson", "Poisson seamless transition of the 241x201 mouth region: Vulkan vs OpenCV seamlessClone");
+  common(po);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::string msg = e.what();
+    std::replace(msg.begin(), msg.end(), '\n', ' ');
+    std::fprintf(stderr, "innermouth-bench: %s (see --help)\n", msg.c_str());
+    return kExitUsage;
+  }
+  if (opt.reps < 1) {
+    std::fprintf(stderr, "innermouth-bench: --reps: must be at least 1 (see --help)\n");
+    return kExitUsage;
+  }
+  try {
+    nlohmann::json doc;
+    int threads = int(std::max(1u, std::thread::hardware_concurrency()));
+    std::string isa;
+    double peak = bench::measure_fma_peak_gflops(threads, &isa);
+    doc["machine"] = {{"fma_peak_gflops", peak}, {"threads", threads}, {"peak_isa", isa}};
+    std::printf("machine: %d hardware threads, measured FP32 FMA peak %.1f GFLOP/s (%s)\n", threads, peak, isa.c_str());
+    doc["results"] = nlohmann::json::array();
+    if (*ps) bench::bench_patch_search(opt, doc["results"], peak);
+    if (*po) bench::bench_poisson(opt, doc["results"]);
+    if (!json_path.empty()) write_text_atomic(json_path, doc.dump(2) + "\n");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "innermouth-bench: %s\n", e.what());
+    return kExitInput;
+  }
+  return 0;
+}

@@ -121,6 +121,11 @@ int run_detail(const DetailArgs& a) {
                    i + 1, frames.size(), f.filename().c_str(), st.searched, st.search_ms, st.blend_ms, st.poisson_ms,
                    st.gpu_ms, out_path.c_str());
   }
+  if (ctx && ctx->validation_errors() > 0) {
+    std::fprintf(stderr, "innermouth: %d Vulkan validation error(s); last: %s\n", ctx->validation_errors(),
+                 ctx->last_validation_error().c_str());
+    return kExitDevice;
+  }
   return kExitOk;
 }
 

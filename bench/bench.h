@@ -1,0 +1,36 @@
+// Shared pieces of innermouth-bench.
+#pragma once
+#include <algorithm>
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace im::bench {
+
+using Clock = std::chrono::steady_clock;
+inline double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+inline double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  size_t n = v.size();
+  return n == 0 ? 0 : (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+}
+
+// Measured FP32 FMA peak of this machine, all hardware threads (GFLOP/s,
+// one FMA = 2 flops): AVX2+FMA when the CPU has it, else SSE mul+add.
+double measure_fma_peak_gflops(int threads, std::string* isa);
+
+struct Options {
+  int reps = 3;
+  bool quick = false;
+  std::string device;
+};
+
+// Each appends its result rows to `results`.
+void bench_patch_search(const Options& opt, nlohmann::json& results, double peak_gflops);
+void bench_poisson(const Options& opt, nlohmann::json& results);
+
+}  // namespace im::bench

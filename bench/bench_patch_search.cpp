@@ -1,0 +1,178 @@
+// patch-search: the same frame searched by the Vulkan kernel, the CPU
+// reference and OpenCV matchTemplate (TM_SQDIFF, on a subset of the queries),
+// reporting candidates/s (one candidate = one 6x6 RGB comparison), effective
+// GFLOP/s (216 flops a candidate: 108 subtract-square-accumulate pairs counted
+// as multiply-add) and the fraction of the measured FMA peak.
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <opencv2/imgproc.hpp>
+
+#include "bench.h"
+#include "detail/grid.h"
+#include "detail/patch_search.h"
+#include "detail/patch_search_vk.h"
+#include "vk/context.h"
+
+namespace im::bench {
+namespace {
+
+constexpr double kFlopsPerCandidate = 216;
+
+std::vector<uint8_t> noise(size_t bytes, uint64_t seed) {
+  std::vector<uint8_t> v(bytes);
+  uint64_t s = seed * 0x9E3779B97F4A7C15ull + 1;
+  for (size_t i = 0; i + 8 <= bytes; i += 8) {
+    s ^= s >> 12; s ^= s << 25; s ^= s >> 27;
+    uint64_t r = s * 2685821657736338717ull;
+    std::memcpy(v.data() + i, &r, 8);
+  }
+  return v;
+}
+
+double candidates(const Grid& g, const std::vector<PatchPos>& qs, int n) {
+  double c = 0;
+  for (const PatchPos& p : qs) {
+    int nr = std::min(g.rows - 1, p.row + 2) - std::max(0, p.row - 2) + 1;
+    int nc = std::min(g.cols - 1, p.col + 2) - std::max(0, p.col - 2) + 1;
+    c += double(nr) * nc * n;
+  }
+  return c;
+}
+
+// A mouth-shaped (elliptic) mask whose searched patches number about `target`.
+std::vector<PatchPos> ellipse_queries(const Grid& g, int target) {
+  if (target >= g.cols * g.rows) {
+    std::vector<PatchPos> all;
+    for (int r = 0; r < g.rows; ++r)
+      for (int c = 0; c < g.cols; ++c) all.push_back({c, r});
+    return all;
+  }
+  std::vector<PatchPos> best;
+  for (double s = 0.05; s < 1.5; s += 0.01) {
+    std::vector<uint8_t> mask(size_t(g.width) * g.height, 0);
+    for (int y = 0; y < g.height; ++y)
+      for (int x = 0; x < g.width; ++x) {
+        double dx = (x - g.width / 2.0) / (g.width * 0.5 * s), dy = (y - g.height / 2.0) / (g.height * 0.3 * s);
+        if (dx * dx + dy * dy <= 1) mask[size_t(y) * g.width + x] = 255;
+      }
+    auto q = searched_patches(g, mask.data());
+    best = q;
+    if (int(q.size()) >= target) break;
+  }
+  return best;
+}
+
+nlohmann::json row(const std::string& impl, const std::string& device, int n, size_t q, double cands, double ms,
+                   double peak) {
+  double cps = cands / (ms * 1e-3);
+  return {{"bench", "patch-search"},
+          {"impl", impl},
+          {"device", device},
+          {"n_images", n},
+          {"queries", q},
+          {"candidates", cands},
+          {"candidates_per_s", cps},
+          {"gflops", cps * kFlopsPerCandidate * 1e-9},
+          {"fraction_of_peak", cps * kFlopsPerCandidate * 1e-9 / peak},
+          {"ms_per_frame", ms}};
+}
+
+void print(const nlohmann::json& r, const char* extra = "") {
+  std::printf("  %-7s N=%-5d Q=%-5d %9.3g cand/s  %7.1f GFLOP/s  %5.1f %% of peak  %9.1f ms/frame%s\n",
+              r["impl"].get<std::string>().c_str(), r["n_images"].get<int>(), r["queries"].get<int>(),
+              r["candidates_per_s"].get<double>(), r["gflops"].get<double>(), 100 * r["fraction_of_peak"].get<double>(),
+              r["ms_per_frame"].get<double>(), extra);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+void bench_patch_search(const Options& opt, nlohmann::json& results, double peak) {
+  const int W = 241, H = 201;
+  Grid g = Grid::for_size(W, H);
+  std::vector<int> ns = opt.quick ? std::vector<int>{64} : std::vector<int>{256, 1024, 2213};
+  std::vector<int> qtargets = opt.quick ? std::vector<int>{200} : std::vector<int>{2000, g.cols * g.rows};
+  vk::ContextOptions co;
+  co.device = opt.device;
+  vk::Context ctx(co);
+  std::printf("patch-search: %dx%d, random RGBA database and query (exact search costs the same on any data)\n"
+              "  Vulkan device: %s\n", W, H, ctx.device_name().c_str());
+  auto query = noise(size_t(W) * H * 4, 99);
+  for (int n : ns) {
+    auto db = noise(size_t(n) * W * H * 4, 1000 + n);
+    MouthDbView v{W, H, n, db.data()};
+    VkPatchSearch gpu(ctx, v);
+    CpuPatchSearch cpu(v);
+    // OpenCV works on BGR Mats; converted once, outside the timing.
+    std::vector<cv::Mat> mats(n);
+    for (int i = 0; i < n; ++i) {
+      cv::Mat rgba(H, W, CV_8UC4, const_cast<uint8_t*>(v.image(i)));
+      cv::cvtColor(rgba, mats[i], cv::COLOR_RGBA2BGR);
+    }
+    cv::Mat qrgba(H, W, CV_8UC4, query.data()), qbgr;
+    cv::cvtColor(qrgba, qbgr, cv::COLOR_RGBA2BGR);
+
+    for (int qt : qtargets) {
+      auto qs = ellipse_queries(g, qt);
+      double cands = candidates(g, qs, n);
+      // Warm-up (JIT compile of the pipelines), then timed runs.
+      VkSearchTiming t;
+      auto ref = gpu.search(query.data(), qs, &t);
+      std::vector<double> gpu_ms, wall_ms, cpu_ms;
+      for (int r = 0; r < opt.reps; ++r) {
+        gpu.search(query.data(), qs, &t);
+        gpu_ms.push_back(t.gpu_ms);
+        wall_ms.push_back(t.wall_ms);
+        auto t0 = Clock::now();
+        auto c = cpu.search(query.data(), qs);
+        cpu_ms.push_back(ms_since(t0));
+        if (r == 0 && !(c == ref)) throw std::runtime_error("patch-search: Vulkan and CPU results differ");
+      }
+      auto rv = row("vulkan", ctx.device_name(), n, qs.size(), cands, median(wall_ms), peak);
+      rv["gpu_ms"] = median(gpu_ms);
+      rv["wall_ms"] = median(wall_ms);
+      rv["candidates_per_s_gpu_time"] = cands / (median(gpu_ms) * 1e-3);
+      char extra[96];
+      std::snprintf(extra, sizeof extra, "  (GPU timestamps %.1f ms: %.3g cand/s)", median(gpu_ms),
+                    rv["candidates_per_s_gpu_time"].get<double>());
+      print(rv, extra);
+      results.push_back(rv);
+      auto rc = row("cpu", "CPU reference", n, qs.size(), cands, median(cpu_ms), peak);
+      print(rc);
+      results.push_back(rc);
+
+      // OpenCV: matchTemplate of each query patch over its 18x18 window in
+      // every image (169 positions computed, the 25 grid ones used), on a
+      // subset of the queries; ms_per_frame is scaled to all of them.
+      size_t sub = std::min<size_t>(qs.size(), opt.quick ? 16 : std::max(8, 40000 / n));
+      std::vector<PatchPos> qsub(qs.begin(), qs.begin() + sub);
+      double sub_cands = candidates(g, qsub, n);
+      std::vector<double> cv_ms;
+      for (int r = 0; r < std::min(opt.reps, 2); ++r) {
+        auto t0 = Clock::now();
+        double sink = 0;
+        cv::Mat res;
+        for (const PatchPos& p : qsub) {
+          cv::Mat templ = qbgr(cv::Rect(3 * p.col, 3 * p.row, 6, 6));
+          int x0 = 3 * std::max(0, p.col - 2), y0 = 3 * std::max(0, p.row - 2);
+          int x1 = 3 * std::min(g.cols - 1, p.col + 2) + 6, y1 = 3 * std::min(g.rows - 1, p.row + 2) + 6;
+          for (int i = 0; i < n; ++i) {
+            cv::matchTemplate(mats[i](cv::Rect(x0, y0, x1 - x0, y1 - y0)), templ, res, cv::TM_SQDIFF);
+            sink += res.at<float>(0, 0);
+          }
+        }
+        cv_ms.push_back(ms_since(t0));
+        if (sink < 0) std::printf("?");
+      }
+      double cv_cps = sub_cands / (median(cv_ms) * 1e-3);
+      auto ro = row("opencv", "CPU (cv::matchTemplate TM_SQDIFF)", n, qs.size(), cands, cands / cv_cps * 1e3, peak);
+      ro["subset_queries"] = sub;
+      std::snprintf(extra, sizeof extra, "  (measured on %zu queries, scaled)", sub);
+      print(ro, extra);
+      results.push_back(ro);
+    }
+  }
+}
+
+}  // namespace im::bench

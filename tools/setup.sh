@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs what innermouth needs on Debian 12 (only what is missing, so it is
+# idempotent), then configures and builds into build/. Run as root.
+#   bash tools/setup.sh            # install + build (Release)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  cmake ninja-build g++ pkg-config
+  libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
+  glslc spirv-tools
+  libglm-dev libopencv-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
+  libtinygltf-dev libopenimageio-dev openimageio-tools
+  libgtest-dev libgmock-dev
+  libdlib19.1 libdlib-data
+)
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release > build.log 2>&1 || { cat build.log; exit 1; }
+cmake --build build -j "$(nproc)" >> build.log 2>&1 || { tail -50 build.log; exit 1; }
+echo "setup: built build/innermouth, build/innermouth-bench, build/innermouth-tests"
