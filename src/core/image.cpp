@@ -1,6 +1,7 @@
 #include "core/image.h"
 
 #include <fstream>
+#include <OpenImageIO/imageio.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <system_error>
@@ -15,6 +16,20 @@ Rgba8Image read_image(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
     throw InputError(where(path.string(), "", "no such file"));
+  // Read the header first (OpenImageIO opens without decoding) so a file that
+  // declares a huge size is refused before any pixel memory is allocated.
+  {
+    auto in = OIIO::ImageInput::open(path.string());
+    if (!in) throw InputError(where(path.string(), "", "cannot decode image (corrupt or unsupported format)"));
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.width > kMaxImageSide || spec.height > kMaxImageSide ||
+        int64_t(spec.width) * spec.height > kMaxImagePixels)
+      throw InputError(where(path.string(), "size",
+                             "image declares " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                                 " pixels; at most " + std::to_string(kMaxImageSide) + " a side and " +
+                                 std::to_string(kMaxImagePixels) + " pixels are accepted"));
+    in->close();
+  }
   cv::Mat m;
   try {
     m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);

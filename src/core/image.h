@@ -19,6 +19,10 @@ struct Rgba8Image {
   bool empty() const { return px.empty(); }
 };
 
+// Largest image read_image accepts (checked from the header, before decoding).
+constexpr int kMaxImageSide = 16384;
+constexpr int64_t kMaxImagePixels = int64_t(64) << 20;  // 64 Mpixel = 256 MB of RGBA8
+
 // Reads PNG/JPEG/... as RGBA (alpha 255 where the file has none). Throws
 // InputError naming the file when it is missing, unreadable or corrupt.
 Rgba8Image read_image(const std::filesystem::path& path);
