@@ -5,8 +5,10 @@
 
 // Query patches handled by one invocation: a run of PS_RUN horizontally
 // adjacent query patches in one grid row shares one fetched window of
-// 18 x (3*PS_RUN + 15) database pixels (each pixel fetched once).
-#define PS_RUN 4
+// 18 x (3*PS_RUN + 15) database pixels (each pixel fetched once) and the
+// 3x3-block products of the stride-3 overlap. 8 was fastest on lavapipe
+// among 4, 6, 8, 12 (docs/perf.md).
+#define PS_RUN 8
 // Invocations per workgroup along x (= database image slots). lavapipe runs
 // 8 lanes a SIMD group.
 #define PS_LOCAL_X 8
@@ -17,11 +19,15 @@
 // packed RGBA8 word at  i * image_stride + y * pitch + PS_MARGIN + x.
 // pitch and image_stride are multiples of 4 and the margins keep every
 // search window inside the image's own words, so the search can fetch
-// aligned groups of 4 pixels (one R32G32B32A32_UINT texel) with no clamping.
+// aligned groups of 4 pixels (one R32G32B32A32_UINT texel) with no clamping:
+// runs start at grid columns col0 = 2 (mod PS_RUN), col0 >= 2 - PS_RUN, so a
+// window starts at word PS_MARGIN + 3 (col0 - 2) >= 0, a multiple of 4
+// (PS_MARGIN = 3 * PS_RUN, PS_RUN a multiple of 4). The pitch leaves
+// 3 * PS_RUN + 8 words on the right for the last run of a row.
 // Margin words are zero and only feed candidates outside the grid, which are
 // skipped.
-#define PS_MARGIN 8
-#define PS_MARGIN_RIGHT 16
+#define PS_MARGIN (3 * PS_RUN)
+#define PS_RUN_PHASE 2
 
 // Push constants of the patch search kernels (16 ints, 64 bytes).
 #define PS_PC_FIELDS \

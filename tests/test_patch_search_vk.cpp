@@ -62,6 +62,18 @@ TEST_F(VkPatchSearchTest, RandomAwkwardSizeAllPatchesEqualsNaive) {
   }
 }
 
+TEST_F(VkPatchSearchTest, ImagesNarrowerThanARun) {
+  // Grids narrower than one run of query patches (and a single patch).
+  for (auto [W, H, N] : {std::tuple{6, 6, 3}, std::tuple{8, 7, 5}, std::tuple{20, 11, 7}, std::tuple{29, 200, 4}}) {
+    auto db = noise(size_t(N) * W * H * 4, 3 + W);
+    auto q = noise(size_t(W) * H * 4, 4 + W);
+    MouthDbView v{W, H, N, db.data()};
+    auto queries = all_patches(Grid::for_size(W, H));
+    VkPatchSearch s(ctx(), v, 2);
+    expect_same(s.search(q.data(), queries), patch_search_naive(v, q.data(), queries));
+  }
+}
+
 TEST_F(VkPatchSearchTest, TiesGoToLowestImageRowCol) {
   // Database of flat colours and duplicates: many exact ties, including cost 0.
   const int W = 44, H = 23, N = 9;

@@ -47,7 +47,7 @@ struct VkPatchSearch::Impl {
   std::vector<Chunk> chunks;
   int slots_total = 0;
   double upload_ms = 0;
-  vk::Kernel norms_k, search_k[4], reduce_k, gather_k, blend_k;
+  vk::Kernel norms_k, search_k, reduce_k, gather_k, blend_k;
 
   Impl(vk::Context& c, const MouthDbView& db, int ips)
       : ctx(c),
@@ -57,7 +57,11 @@ struct VkPatchSearch::Impl {
         per_slot(ips),
         norms_k(c, "patch_norms.comp",
                 {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}, sizeof(SearchPC)),
-        search_k{search_kernel(c, 0), search_kernel(c, 1), search_kernel(c, 2), search_kernel(c, 3)},
+        search_k(c, "patch_search.comp",
+                 {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                  VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                 sizeof(SearchPC)),
         reduce_k(c, "patch_reduce.comp",
                  {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                   VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
@@ -80,7 +84,8 @@ struct VkPatchSearch::Impl {
     if (per_slot < 1 || per_slot > 1024) throw std::invalid_argument("VkPatchSearch: images_per_slot out of range");
     const auto& lim = ctx.props().limits;
     size_t px = size_t(W) * H, cells = size_t(cols) * rows;
-    pitch = (PS_MARGIN + W + PS_MARGIN_RIGHT + 3) / 4 * 4;
+    // Room on the right for the window of the last run of a row (patch_search_config.h).
+    pitch = (PS_MARGIN + W + 3 * PS_RUN + 8 + 3) / 4 * 4;
     image_stride = pitch * H;
     size_t by_texels = lim.maxTexelBufferElements / size_t(image_stride);
     size_t by_norms = lim.maxStorageBufferRange / (cells * 4);
@@ -145,13 +150,6 @@ struct VkPatchSearch::Impl {
     pc.image_stride = image_stride;
   }
 
-  static vk::Kernel search_kernel(vk::Context& c, int align) {
-    return vk::Kernel(c, "patch_search_a" + std::to_string(align) + ".comp",
-                      {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                       VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-                      sizeof(SearchPC));
-  }
 };
 
 VkPatchSearch::VkPatchSearch(vk::Context& ctx, const MouthDbView& db, int images_per_slot)
@@ -182,12 +180,15 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
   uq.erase(std::unique(uq.begin(), uq.end(), [](const PatchPos& a, const PatchPos& b) {
              return a.row == b.row && a.col == b.col;
            }), uq.end());
-  // Runs of PS_RUN adjacent columns of one row share a fetched window.
+  // Runs of PS_RUN adjacent columns of one row share a fetched window; they
+  // start at col0 = PS_RUN_PHASE (mod PS_RUN) so every window is 4-word aligned.
+  static_assert(PS_RUN % 4 == 0, "window alignment needs PS_RUN to be a multiple of 4");
   std::vector<RunGpu> runs;
   for (size_t i = 0; i < uq.size();) {
     RunGpu r{};
     r.row = uq[i].row;
-    r.col0 = std::max(0, std::min(uq[i].col, m.cols - PS_RUN));
+    int rel = uq[i].col - PS_RUN_PHASE;
+    r.col0 = PS_RUN_PHASE + (rel >= 0 ? rel / PS_RUN : -((-rel + PS_RUN - 1) / PS_RUN)) * PS_RUN;
     for (int k = 0; k < PS_RUN; ++k) r.q[k] = -1;
     while (i < uq.size() && uq[i].row == r.row && uq[i].col < r.col0 + PS_RUN) {
       r.q[uq[i].col - r.col0] = int(i);
@@ -195,12 +196,6 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
     }
     runs.push_back(r);
   }
-  // Group runs by the alignment class of their window (one kernel each).
-  auto align_of = [](const RunGpu& r) { return (PS_MARGIN + 3 * (r.col0 - 2)) & 3; };
-  std::stable_sort(runs.begin(), runs.end(), [&](const RunGpu& a, const RunGpu& b) { return align_of(a) < align_of(b); });
-  int class_first[5] = {0, 0, 0, 0, 0};
-  for (const RunGpu& r : runs) ++class_first[align_of(r) + 1];
-  for (int a = 0; a < 4; ++a) class_first[a + 1] += class_first[a];
   if (runs.size() > m.ctx.props().limits.maxComputeWorkGroupCount[1])
     throw vk::VulkanError("Vulkan: too many query runs for one dispatch");
   std::vector<int32_t> qpos(uq.size() * 2);
@@ -223,20 +218,17 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
   rec.upload(qpos_b, qpos.data(), qpos.size() * 4);
   rec.fill(partial, 0xffffffffu);
   rec.timestamp("search");
-  for (const Impl::Chunk& ch : m.chunks)
-    for (int a = 0; a < 4; ++a) {
-      int n_runs = class_first[a + 1] - class_first[a];
-      if (n_runs == 0) continue;
-      SearchPC pc{};
-      m.fill_pc(pc, ch);
-      pc.slots_total = m.slots_total;
-      pc.n_runs = n_runs;
-      pc.run_offset = class_first[a];
-      rec.dispatch(m.search_k[a],
-                   {vk::Binding::texel(ch.images_view4), vk::Binding::texel(ch.norms_view), vk::Binding::texel(qview),
-                    vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial)},
-                   &pc, sizeof pc, uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X), uint32_t(n_runs));
-    }
+  for (const Impl::Chunk& ch : m.chunks) {
+    SearchPC pc{};
+    m.fill_pc(pc, ch);
+    pc.slots_total = m.slots_total;
+    pc.n_runs = int(runs.size());
+    pc.run_offset = 0;
+    rec.dispatch(m.search_k,
+                 {vk::Binding::texel(ch.images_view4), vk::Binding::texel(ch.norms_view), vk::Binding::texel(qview),
+                  vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial)},
+                 &pc, sizeof pc, uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X), uint32_t(runs.size()));
+  }
   rec.timestamp("reduce");
   ReducePC rpc{int(uq.size()), m.slots_total, 0, 0};
   rec.dispatch(m.reduce_k,

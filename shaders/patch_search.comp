@@ -1,10 +1,11 @@
-// Exact 6x6 patch search (method.md). Included by patch_search_a{0,1,2,3}.comp,
-// which fix PS_ALIGN: the window's first pixel sits at word offset PS_ALIGN
-// within its 4-word group (the host dispatches runs by that class).
+#version 450
+// Exact 6x6 patch search (method.md).
 //
 // One invocation = one run of PS_RUN adjacent query patches x images_per_slot
-// database images. For each image it fetches the 18-row window once, 4 pixels
-// a fetch, and forms for the 25 grid positions of each query
+// database images. Runs start at columns col0 = 2 (mod PS_RUN) (col0 may be
+// -6..), so with the layout's left margin every window starts on a 4-word
+// boundary. For each image it fetches the 18-row window once, 4 pixels a
+// fetch, and forms for the 25 grid positions of each query
 // cost = |q|^2 + |d|^2 - 2 q.d. All terms are integers below 2^24, so fp32
 // arithmetic is exact in any order: the result equals the integer SSD bit for
 // bit. All loops are unrolled except the image loop (images_per_slot
@@ -23,7 +24,8 @@ layout(std430, binding = 4) writeonly buffer Partial { uvec2 partial[]; };
 layout(push_constant) uniform PC { PS_PC_FIELDS } pc;
 
 #define WX (3 * PS_RUN + 15)            // window width in pixels
-#define NQ ((PS_ALIGN + WX + 3) / 4)    // 4-pixel groups fetched per window row
+#define NQ ((WX + 3) / 4)               // 4-pixel groups fetched per window row
+#define QX (3 * PS_RUN + 3)             // query pixels per row of the run
 
 vec3 unpack_rgb(uint p) { return vec3(float(p & 0xffu), float((p >> 8) & 0xffu), float((p >> 16) & 0xffu)); }
 
@@ -33,18 +35,17 @@ void main() {
   int first = slot * pc.images_per_slot;
   int W = pc.width;
 
-  // Query pixels and |q|^2.
-  vec3 q[PS_RUN][36];
+  // Query pixels of the run: (3*PS_RUN + 3) x 6, i.e. 3x3 blocks (qbx, qby),
+  // qbx = 0..PS_RUN, qby = 0..1; query patch k is blocks k, k+1 of both rows.
+  vec3 qp[6][QX];
+  [[unroll]] for (int v = 0; v < 6; ++v)
+    [[unroll]] for (int u = 0; u < QX; ++u)
+      qp[v][u] = unpack_rgb(texelFetch(query, (3 * run.row + v) * W + clamp(3 * run.col0 + u, 0, W - 1)).r);
   float qq[PS_RUN];
   [[unroll]] for (int k = 0; k < PS_RUN; ++k) {
     qq[k] = 0.0;
-    int qc = min(run.col0 + k, pc.cols - 1);  // inactive k: any valid patch, result unused
     [[unroll]] for (int v = 0; v < 6; ++v)
-      [[unroll]] for (int u = 0; u < 6; ++u) {
-        vec3 p = unpack_rgb(texelFetch(query, (3 * run.row + v) * W + 3 * qc + u).r);
-        q[k][v * 6 + u] = p;
-        qq[k] += dot(p, p);
-      }
+      [[unroll]] for (int u = 0; u < 6; ++u) qq[k] += dot(qp[v][3 * k + u], qp[v][3 * k + u]);
   }
   bool rowok[5];
   [[unroll]] for (int a = 0; a < 5; ++a) rowok[a] = run.row - 2 + a >= 0 && run.row - 2 + a < pc.rows;
@@ -57,8 +58,8 @@ void main() {
 
   int cells = pc.cols * pc.rows;
   int y0 = 3 * (run.row - 2);
-  // Word of window pixel (0, 0) minus PS_ALIGN: a multiple of 4.
-  int xword = PS_MARGIN + 3 * (run.col0 - 2) - PS_ALIGN;
+  // Word of window pixel (0, 0): a multiple of 4 (PS_MARGIN + 3 (col0 - 2), col0 = 2 mod 4).
+  int xword = PS_MARGIN + 3 * (run.col0 - 2);
   int n_here = clamp(pc.chunk_images - first, 0, pc.images_per_slot);
   for (int t = 0; t < n_here; ++t) {
     int img = first + t;
@@ -66,25 +67,36 @@ void main() {
     float acc[PS_RUN][25];
     [[unroll]] for (int k = 0; k < PS_RUN; ++k)
       [[unroll]] for (int j = 0; j < 25; ++j) acc[k][j] = 0.0;
+    // Block products: T[qby][qbx][b] = query block (qbx, qby) . database
+    // block at displacement (b - 2, dy), accumulated over the 3 rows of the
+    // current database block row; each is shared by query patches qbx-1 and
+    // qbx (the 3-pixel overlap of the stride-3 grid), so the arithmetic is
+    // (PS_RUN + 1) * 2 * 25 * 27 multiply-adds per image instead of PS_RUN * 25 * 108.
+    float T[2][PS_RUN + 1][5];
 
     [[unroll]] for (int y = 0; y < 18; ++y) {
+      int wby = y / 3, vv = y % 3;
       int g4 = (ibase + clamp(y0 + y, 0, pc.height - 1) * pc.pitch) >> 2;
       uvec4 grp[NQ];
       [[unroll]] for (int j = 0; j < NQ; ++j) grp[j] = texelFetch(db, g4 + j);
       vec3 d[WX];
-      [[unroll]] for (int x = 0; x < WX; ++x) d[x] = unpack_rgb(grp[(PS_ALIGN + x) >> 2][(PS_ALIGN + x) & 3]);
-      [[unroll]] for (int a = 0; a < 5; ++a) {
-        int v = y - 3 * a;
-        if (v >= 0 && v < 6) {
-          [[unroll]] for (int k = 0; k < PS_RUN; ++k)
+      [[unroll]] for (int x = 0; x < WX; ++x) d[x] = unpack_rgb(grp[x >> 2][x & 3]);
+      [[unroll]] for (int qby = 0; qby < 2; ++qby) {
+        int dy = wby - qby - 2;
+        if (dy >= -2 && dy <= 2) {
+          [[unroll]] for (int qbx = 0; qbx <= PS_RUN; ++qbx)
             [[unroll]] for (int b = 0; b < 5; ++b) {
-              float s = acc[k][a * 5 + b];
-              [[unroll]] for (int u = 0; u < 6; ++u) {
-                vec3 m = q[k][v * 6 + u] * d[3 * (k + b) + u];
-                s += m.x + m.y + m.z;
-              }
-              acc[k][a * 5 + b] = s;
+              vec3 m = qp[3 * qby + vv][3 * qbx + 0] * d[3 * (qbx + b) + 0] +
+                       qp[3 * qby + vv][3 * qbx + 1] * d[3 * (qbx + b) + 1] +
+                       qp[3 * qby + vv][3 * qbx + 2] * d[3 * (qbx + b) + 2];
+              float s = (m.x + m.y) + m.z;
+              if (vv == 0) T[qby][qbx][b] = s;
+              else T[qby][qbx][b] += s;
             }
+          if (vv == 2) {  // block row complete: fold into the candidates of row a = dy + 2
+            [[unroll]] for (int k = 0; k < PS_RUN; ++k)
+              [[unroll]] for (int b = 0; b < 5; ++b) acc[k][(dy + 2) * 5 + b] += T[qby][k][b] + T[qby][k + 1][b];
+          }
         }
       }
     }

@@ -1,4 +1,0 @@
-#version 450
-// Patch search for windows starting at word 0 of a 4-word group.
-#define PS_ALIGN 0
-#include "patch_search_body.glsl"
