@@ -30,8 +30,10 @@ layout(push_constant) uniform PC { PS_PC_FIELDS } pc;
 vec3 unpack_rgb(uint p) { return vec3(float(p & 0xffu), float((p >> 8) & 0xffu), float((p >> 16) & 0xffu)); }
 
 void main() {
-  int slot = int(gl_GlobalInvocationID.x);
-  Run run = runs[pc.run_offset + int(gl_WorkGroupID.y)];
+  // Workgroups walk all runs (x) for one group of image slots (y) before the next,
+  // so the same images' rows stay in cache across the runs.
+  int slot = int(gl_WorkGroupID.y) * PS_LOCAL_X + int(gl_LocalInvocationID.x);
+  Run run = runs[pc.run_offset + int(gl_WorkGroupID.x)];
   int first = slot * pc.images_per_slot;
   int W = pc.width;
 

@@ -196,7 +196,7 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
     }
     runs.push_back(r);
   }
-  if (runs.size() > m.ctx.props().limits.maxComputeWorkGroupCount[1])
+  if (runs.size() > m.ctx.props().limits.maxComputeWorkGroupCount[0])
     throw vk::VulkanError("Vulkan: too many query runs for one dispatch");
   std::vector<int32_t> qpos(uq.size() * 2);
   for (size_t i = 0; i < uq.size(); ++i) {
@@ -227,7 +227,7 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
     rec.dispatch(m.search_k,
                  {vk::Binding::texel(ch.images_view4), vk::Binding::texel(ch.norms_view), vk::Binding::texel(qview),
                   vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial)},
-                 &pc, sizeof pc, uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X), uint32_t(runs.size()));
+                 &pc, sizeof pc, uint32_t(runs.size()), uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X));
   }
   rec.timestamp("reduce");
   ReducePC rpc{int(uq.size()), m.slots_total, 0, 0};
