@@ -1,111 +1,137 @@
 #version 450
 // The coarse part of one V-cycle, levels 1..nlev, in ONE workgroup (the
-// levels are small; one dispatch instead of a dozen). Level 1's right side
-// f1 comes from poisson_resid.comp (u1 = 0); on return u1 holds the coarse
-// correction that poisson_smooth.comp (prolong) interpolates to level 0.
-// Per level l < nlev: PV_NU1 4-colour Gauss-Seidel sweeps on the Galerkin
-// 9-point stencil, residual, full-weighting restriction to l + 1 (which also
-// resets u_{l+1} to 0); the coarsest level is solved exactly with its dense
-// inverse; going up: bilinear prolongation and PV_NU2 sweeps.
-// Loop trip counts: each cell loop makes ceil(cells / PV_COARSE_WG) <= 64
-// iterations for the largest allowed level 1 (129 x 129 cells... see
-// poisson_vk.cpp), far below lavapipe's 65,535 cut.
+// levels are small: one dispatch instead of dozens). Level 1's right side
+// f1 comes from poisson_resid.comp or the host (and u1 = 0); on return u1
+// holds the coarse correction that poisson_tile.comp interpolates to
+// level 0. Per level l < nlev: nu1 4-colour Gauss-Seidel sweeps on the
+// Galerkin 9-point stencil, residual, restriction P^T to level l + 1 (which
+// also resets u_{l+1} to 0); the coarsest level is solved exactly with its
+// dense inverse; going up: bilinear prolongation and nu2 sweeps (colours in
+// reverse order).
+// (Tried and dropped: block Gauss-Seidel on register tiles, which reads less
+// but converged worse per cycle and took lavapipe's LLVM 6 to 40 s to
+// compile; and 5-point interior rows, barely cheaper because a divergent
+// branch runs both sides on lavapipe.)
+// Loop trip counts: every loop walks a cell list with stride PV_COARSE_WG.
+// lavapipe cuts an invocation's loops after 65,535 iterations IN TOTAL (one
+// counter for all loops of the shader); poisson_vk.cpp checks the total for
+// each solve before recording (coarse_loop_iterations()).
 #include "poisson_config.h"
-layout(local_size_x = PV_COARSE_WG) in;
-layout(std430, binding = 0) coherent buffer Work { vec4 work[]; };
-layout(binding = 1) uniform samplerBuffer St;      // RGBA32F stencils, 3 texels a cell
-layout(binding = 2) uniform samplerBuffer Dense;   // R32F: coarsest inverse, row-major n x n
-layout(binding = 3) uniform isamplerBuffer DIdx;   // R32I: cell of unknown i at idx_off + i
+layout(local_size_x_id = 0) in;  // PV_COARSE_WG (specialization constant 0)
+#define WG int(gl_WorkGroupSize.x)
+layout(binding = 0, rgba32f) uniform coherent imageBuffer Work;  // storage texel buffer
+layout(binding = 1) uniform samplerBuffer St;     // RGBA32F stencils, 3 texels a cell
+layout(binding = 2) uniform samplerBuffer Dense;  // R32F: coarsest inverse, row-major n x n
+layout(binding = 3) uniform isamplerBuffer Ints;  // lists and per-level metadata
 layout(push_constant) uniform PC { PV_COARSE_PC_FIELDS } pc;
 
 void sync() {
-  memoryBarrierBuffer();
+  memoryBarrierImage();
   barrier();
 }
+vec3 ld(int i) { return imageLoad(Work, i).rgb; }
+void st4(int i, vec3 v) { imageStore(Work, i, vec4(v, 0.0)); }
+int meta(int l, int k) { return texelFetch(Ints, pc.meta_off + PV_META * l + k).x; }
 
-vec3 apply(int ub, int st, int p, int W, out vec4 s2) {
-  vec4 s0 = texelFetch(St, st + 3 * p), s1 = texelFetch(St, st + 3 * p + 1);
-  s2 = texelFetch(St, st + 3 * p + 2);
-  int q = ub + p;
-  return ((s0.x * work[q - W - 1].rgb + s0.y * work[q - W].rgb) + (s0.z * work[q - W + 1].rgb + s0.w * work[q - 1].rgb)) +
-         ((s1.x * work[q].rgb + s1.y * work[q + 1].rgb) + (s1.z * work[q + W - 1].rgb + s1.w * work[q + W].rgb)) +
-         s2.x * work[q + W + 1].rgb;
+struct Row {
+  vec4 a0, a1, a2;  // (a00 a01 a02 a10) (a11 a12 a20 a21) (a22 1/a11 0 0)
+};
+Row interior_row(int l) {  // the level's interior row S (3 texels at meta entry 19)
+  int s = meta(l, 19);
+  return Row(texelFetch(St, s), texelFetch(St, s + 1), texelFetch(St, s + 2));
+}
+Row row_at(int st, int p) {
+  return Row(texelFetch(St, st + 3 * p), texelFetch(St, st + 3 * p + 1), texelFetch(St, st + 3 * p + 2));
 }
 
-bool unknown(int st, int p) { return texelFetch(St, st + 3 * p + 1).x != 0.0; }
+// sum over the 8 neighbours k != p of a_k u_k (p is never on the grid's edge).
+vec3 off_centre(int q, int W, Row a) {
+  return ((a.a0.x * ld(q - W - 1) + a.a0.y * ld(q - W)) + (a.a0.z * ld(q - W + 1) + a.a0.w * ld(q - 1))) +
+         ((a.a1.y * ld(q + 1) + a.a1.z * ld(q + W - 1)) + (a.a1.w * ld(q + W) + a.a2.x * ld(q + W + 1)));
+}
 
-// Gauss-Seidel on the cells (x, y) with x % 2 == cx, y % 2 == cy of level l.
-void gs_colour(int l, int cx, int cy) {
-  int W = pc.lev[l].x, H = pc.lev[l].y, ub = pc.lev[l].z, st = pc.lev[l].w;
-  int nx = (W - cx + 1) / 2, ny = (H - cy + 1) / 2;
-  for (int t = int(gl_LocalInvocationID.x); t < nx * ny; t += PV_COARSE_WG) {
-    int x = 2 * (t % nx) + cx, y = 2 * (t / nx) + cy, p = y * W + x;
-    if (!unknown(st, p)) continue;  // fixed cells (the grid's edge included) keep u = 0
-    vec4 s2;
-    vec3 au = apply(ub, st, p, W, s2);
-    vec3 f = work[ub + W * H + p].rgb;
-    work[ub + p] = vec4(work[ub + p].rgb + (f - au) * s2.y, 0.0);
+// One Gauss-Seidel pass over the unknowns of colour c = (y % 2) * 2 + x % 2
+// of level l (a colour's 8 neighbours all have other colours):
+// u_p = (f_p - sum_{k != p} a_k u_k) / a_pp. The list holds first the cells
+// whose row is the level's interior row S (read once, not per cell: a
+// separate loop, because a divergent branch would run both sides), then the
+// others.
+void gs_colour(int l, int c) {
+  int W = meta(l, 0), H = meta(l, 1), ub = meta(l, 2), st = meta(l, 3);
+  int off = meta(l, 4 + 3 * c), n = meta(l, 5 + 3 * c), ns = meta(l, 6 + 3 * c);
+  Row S = interior_row(l);
+  for (int t = int(gl_LocalInvocationID.x); t < ns; t += WG) {
+    int p = texelFetch(Ints, off + t).x;
+    st4(ub + p, (ld(ub + W * H + p) - off_centre(ub + p, W, S)) * S.a2.y);
+  }
+  for (int t = ns + int(gl_LocalInvocationID.x); t < n; t += WG) {
+    int p = texelFetch(Ints, off + t).x;
+    Row a = row_at(st, p);
+    st4(ub + p, (ld(ub + W * H + p) - off_centre(ub + p, W, a)) * a.a2.y);
   }
 }
 
 void sweep(int l, bool reverse) {
-  for (int c = 0; c < 4; ++c) {
-    int k = reverse ? 3 - c : c;
-    gs_colour(l, k & 1, k >> 1);
+  for (int k = 0; k < 4; ++k) {
+    gs_colour(l, reverse ? 3 - k : k);
     sync();
   }
 }
 
 void residual(int l) {
-  int W = pc.lev[l].x, H = pc.lev[l].y, ub = pc.lev[l].z, st = pc.lev[l].w, n = W * H;
-  for (int p = int(gl_LocalInvocationID.x); p < n; p += PV_COARSE_WG) {
-    vec3 r = vec3(0.0);
-    if (unknown(st, p)) {
-      vec4 s2;
-      r = work[ub + n + p].rgb - apply(ub, st, p, W, s2);
-    }
-    work[ub + 2 * n + p] = vec4(r, 0.0);
+  int W = meta(l, 0), H = meta(l, 1), ub = meta(l, 2), st = meta(l, 3);
+  int off = meta(l, 16), n = meta(l, 17), ns = meta(l, 18);
+  Row S = interior_row(l);
+  for (int t = int(gl_LocalInvocationID.x); t < ns; t += WG) {
+    int p = texelFetch(Ints, off + t).x;
+    st4(ub + 2 * W * H + p, ld(ub + W * H + p) - off_centre(ub + p, W, S) - S.a1.x * ld(ub + p));
+  }
+  for (int t = ns + int(gl_LocalInvocationID.x); t < n; t += WG) {
+    int p = texelFetch(Ints, off + t).x;
+    Row a = row_at(st, p);
+    st4(ub + 2 * W * H + p, ld(ub + W * H + p) - off_centre(ub + p, W, a) - a.a1.x * ld(ub + p));
   }
 }
 
-// f_{l+1} = P^T r_l (weights 1, 1/2, 1/4 around (2I, 2J)), u_{l+1} = 0.
+// f_{l+1} = P^T r_l (weights 1, 1/2, 1/4 around (2I, 2J)) and u_{l+1} = 0 on
+// the unknowns of level l + 1 (interior cells: 2I +- 1, 2J +- 1 lie inside
+// level l; fixed level-l cells have r = 0).
 void restrict_to(int l) {
-  int W = pc.lev[l].x, H = pc.lev[l].y, rb = pc.lev[l].z + 2 * W * H;
-  int Wc = pc.lev[l + 1].x, Hc = pc.lev[l + 1].y, ubc = pc.lev[l + 1].z, stc = pc.lev[l + 1].w, nc = Wc * Hc;
-  for (int q = int(gl_LocalInvocationID.x); q < nc; q += PV_COARSE_WG) {
-    vec3 acc = vec3(0.0);
-    if (unknown(stc, q)) {  // interior coarse cell: 2I +- 1 and 2J +- 1 lie inside level l
-      int I = q % Wc, J = q / Wc, c = rb + (2 * J) * W + 2 * I;
-      acc = work[c].rgb + 0.5 * ((work[c - 1].rgb + work[c + 1].rgb) + (work[c - W].rgb + work[c + W].rgb)) +
-            0.25 * ((work[c - W - 1].rgb + work[c - W + 1].rgb) + (work[c + W - 1].rgb + work[c + W + 1].rgb));
-    }
-    work[ubc + nc + q] = vec4(acc, 0.0);
-    work[ubc + q] = vec4(0.0);
+  int W = meta(l, 0), rb = meta(l, 2) + 2 * W * meta(l, 1);
+  int Wc = meta(l + 1, 0), ubc = meta(l + 1, 2), nc = Wc * meta(l + 1, 1);
+  int off = meta(l + 1, 16), n = meta(l + 1, 17);
+  for (int t = int(gl_LocalInvocationID.x); t < n; t += WG) {
+    int q = texelFetch(Ints, off + t).x;
+    int c = rb + (2 * (q / Wc)) * W + 2 * (q % Wc);
+    vec3 acc = ld(c) + 0.5 * ((ld(c - 1) + ld(c + 1)) + (ld(c - W) + ld(c + W))) +
+               0.25 * ((ld(c - W - 1) + ld(c - W + 1)) + (ld(c + W - 1) + ld(c + W + 1)));
+    st4(ubc + nc + q, acc);
+    st4(ubc + q, vec3(0.0));
   }
 }
 
-// u_l += P u_{l+1} on the unknown cells of level l.
+// u_l += P u_{l+1} on the unknowns of level l.
 void prolong_to(int l) {
-  int W = pc.lev[l].x, H = pc.lev[l].y, ub = pc.lev[l].z, st = pc.lev[l].w;
-  int Wc = pc.lev[l + 1].x, ubc = pc.lev[l + 1].z;
-  for (int p = int(gl_LocalInvocationID.x); p < W * H; p += PV_COARSE_WG) {
-    if (!unknown(st, p)) continue;
+  int W = meta(l, 0), ub = meta(l, 2), off = meta(l, 16), n = meta(l, 17);
+  int Wc = meta(l + 1, 0), ubc = meta(l + 1, 2);
+  for (int t = int(gl_LocalInvocationID.x); t < n; t += WG) {
+    int p = texelFetch(Ints, off + t).x;
     int x = p % W, y = p / W;
     int i0 = x >> 1, i1 = (x + 1) >> 1, j0 = y >> 1, j1 = (y + 1) >> 1;
-    vec3 e = 0.25 * ((work[ubc + j0 * Wc + i0].rgb + work[ubc + j0 * Wc + i1].rgb) +
-                     (work[ubc + j1 * Wc + i0].rgb + work[ubc + j1 * Wc + i1].rgb));
-    work[ub + p] = vec4(work[ub + p].rgb + e, 0.0);
+    vec3 e = 0.25 * ((ld(ubc + j0 * Wc + i0) + ld(ubc + j0 * Wc + i1)) +
+                     (ld(ubc + j1 * Wc + i0) + ld(ubc + j1 * Wc + i1)));
+    st4(ub + p, ld(ub + p) + e);
   }
 }
 
-// u = A^-1 f on the coarsest level (n <= PV_COARSEST_MAX unknowns).
+// u = A^-1 f on the coarsest level (n <= PV_COARSEST_MAX unknowns; unknown
+// i is entry i of its list).
 void coarsest(int l) {
-  int W = pc.lev[l].x, H = pc.lev[l].y, ub = pc.lev[l].z, n = pc.n_coarsest;
-  int i = int(gl_LocalInvocationID.x);
-  if (i < n) {
+  int W = meta(l, 0), H = meta(l, 1), ub = meta(l, 2), off = meta(l, 16), n = meta(l, 17);
+  for (int i = int(gl_LocalInvocationID.x); i < n; i += WG) {
     vec3 acc = vec3(0.0);
-    for (int j = 0; j < n; ++j) acc += texelFetch(Dense, i * n + j).x * work[ub + W * H + texelFetch(DIdx, pc.idx_off + j).x].rgb;
-    work[ub + texelFetch(DIdx, pc.idx_off + i).x] = vec4(acc, 0.0);
+    for (int j = 0; j < n; ++j) acc += texelFetch(Dense, i * n + j).x * ld(ub + W * H + texelFetch(Ints, off + j).x);
+    st4(ub + texelFetch(Ints, off + i).x, acc);
   }
 }
 
@@ -113,7 +139,7 @@ void main() {
   int nl = min(pc.nlev, PV_MAX_COARSE);
   if (nl < 1) return;
   for (int l = 0; l < nl - 1; ++l) {
-    for (int s = 0; s < PV_NU1; ++s) sweep(l, false);
+    for (int s = 0; s < pc.nu1; ++s) sweep(l, false);
     residual(l);
     sync();
     restrict_to(l);
@@ -124,6 +150,6 @@ void main() {
   for (int l = nl - 2; l >= 0; --l) {
     prolong_to(l);
     sync();
-    for (int s = 0; s < PV_NU2; ++s) sweep(l, true);
+    for (int s = 0; s < pc.nu2; ++s) sweep(l, true);
   }
 }

@@ -7,6 +7,7 @@
 #include "detail/patch_search.h"
 #include "detail/patch_search_vk.h"
 #include "detail/poisson.h"
+#include "detail/poisson_vk.h"
 
 namespace im {
 namespace {
@@ -21,6 +22,7 @@ struct Detailer::Impl {
   MouthDbView view;
   std::unique_ptr<VkPatchSearch> gpu;
   std::unique_ptr<CpuPatchSearch> cpu;
+  std::unique_ptr<VkPoisson> poisson;
 };
 
 Detailer::Detailer(vk::Context* ctx, const MouthDb& db, Backend backend) : impl_(std::make_unique<Impl>()) {
@@ -31,6 +33,7 @@ Detailer::Detailer(vk::Context* ctx, const MouthDb& db, Backend backend) : impl_
   if (backend == Backend::Vulkan) {
     if (!ctx) throw std::invalid_argument("Detailer: Vulkan backend needs a context");
     m.gpu = std::make_unique<VkPatchSearch>(*ctx, im::view(db));
+    m.poisson = std::make_unique<VkPoisson>(*ctx);
   } else {
     m.db_copy = db.rgba;
     m.view = {db.width, db.height, db.count(), m.db_copy.data()};
@@ -79,8 +82,17 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
   if (opt.seamless) {
     t = Clock::now();
     std::vector<uint8_t> omega = seamless_region(m.W, m.H, mask, covered);
-    PoissonSolution sol = poisson_solve_reference(frame, out, omega);
-    out = poisson_to_image(sol, frame);
+    if (m.poisson) {
+      VkPoissonStats ps;
+      out = m.poisson->solve(frame, out, omega, VkPoissonOptions{}, &ps);
+      st.gpu_ms += ps.gpu_ms;
+      st.poisson_iterations = ps.cycles;
+      if (!ps.converged)
+        throw std::runtime_error("Poisson solve did not converge (error estimate " + std::to_string(ps.error_estimate) +
+                                 " levels after " + std::to_string(ps.cycles) + " V-cycles)");
+    } else {
+      out = poisson_to_image(poisson_solve_reference(frame, out, omega), frame);
+    }
     st.poisson_ms = ms_since(t);
   }
   if (nnf_out) *nnf_out = std::move(nnf);

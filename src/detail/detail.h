@@ -30,7 +30,7 @@ struct DetailStats {
   double blend_ms = 0;
   double poisson_ms = 0;
   double gpu_ms = 0;       // GPU time from timestamps (Vulkan backend)
-  int poisson_iterations = 0;
+  int poisson_iterations = 0;  // V-cycles of the GPU multigrid (0 on the CPU: direct solve)
 };
 
 class Detailer {
