@@ -1,7 +1,7 @@
 #version 450
 // |d|^2 of every grid patch of every database image of one chunk: the sum over
 // the 36 pixels of R^2 + G^2 + B^2 (integers, exact in fp32: at most 7,022,700
-// < 2^24). norms[(image * rows + row) * cols + col].
+// < 2^24), written in the padded table layout of patch_search_config.h.
 #include "patch_search_config.h"
 layout(local_size_x = PS_LOCAL_1D) in;
 layout(binding = 0) uniform usamplerBuffer db;  // R32_UINT: packed RGBA8 in the chunk layout (patch_search_config.h)
@@ -22,5 +22,5 @@ void main() {
       vec3 d = vec3(float(p & 0xffu), float((p >> 8) & 0xffu), float((p >> 16) & 0xffu));
       s += dot(d, d);
     }
-  norms[img * cells + cell] = s;
+  norms[img * pc.norm_stride + r * pc.norm_pitch + PS_NORM_MARGIN + c] = s;
 }

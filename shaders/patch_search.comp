@@ -15,7 +15,7 @@
 layout(local_size_x = PS_LOCAL_X) in;
 
 layout(binding = 0) uniform usamplerBuffer db;     // R32G32B32A32_UINT: 4 packed RGBA8 pixels a texel
-layout(binding = 1) uniform samplerBuffer norms;   // R32F: |d|^2 per (image, row, col) of the chunk
+layout(binding = 1) uniform samplerBuffer norms;   // R32G32B32A32F: |d|^2 table (patch_search_config.h), 4 cells a texel
 layout(binding = 2) uniform usamplerBuffer query;  // R32_UINT: the query image, packed RGBA8, W*H texels
 struct Run { int col0; int row; int q[PS_RUN]; };  // q[k]: query index of patch (col0+k,row), -1 if not searched
 layout(std430, binding = 3) readonly buffer Runs { Run runs[]; };
@@ -58,7 +58,6 @@ void main() {
   uint best_id[PS_RUN];
   [[unroll]] for (int k = 0; k < PS_RUN; ++k) { best_cost[k] = 0xffffffffu; best_id[k] = 0xffffffffu; }
 
-  int cells = pc.cols * pc.rows;
   int y0 = 3 * (run.row - 2);
   // Word of window pixel (0, 0): a multiple of 4 (PS_MARGIN + 3 (col0 - 2), col0 = 2 mod 4).
   int xword = PS_MARGIN + 3 * (run.col0 - 2);
@@ -103,13 +102,15 @@ void main() {
       }
     }
     // Candidates in (row, col) order; strict < keeps the lowest image, row, col.
-    int nbase = img * cells + (run.row - 2) * pc.cols + run.col0 - 2;
     [[unroll]] for (int a = 0; a < 5; ++a) {
       if (!rowok[a]) continue;
+      int n4 = (img * pc.norm_stride + (run.row - 2 + a) * pc.norm_pitch + PS_NORM_MARGIN + run.col0 - 2) >> 2;
+      vec4 nv[(PS_RUN + 7) / 4];
+      [[unroll]] for (int j = 0; j < (PS_RUN + 7) / 4; ++j) nv[j] = texelFetch(norms, n4 + j);
       [[unroll]] for (int k = 0; k < PS_RUN; ++k)
         [[unroll]] for (int b = 0; b < 5; ++b) {
           if (b + k < colmin || b + k > colmax) continue;
-          float dd = texelFetch(norms, nbase + a * pc.cols + b + k).r;
+          float dd = nv[(b + k) >> 2][(b + k) & 3];
           uint cost = uint(qq[k] + dd - 2.0 * acc[k][a * 5 + b]);
           if (cost < best_cost[k]) {
             best_cost[k] = cost;

@@ -28,12 +28,17 @@
 // skipped.
 #define PS_MARGIN (3 * PS_RUN)
 #define PS_RUN_PHASE 2
+// |d|^2 table layout (one chunk): cell (col, row) of image i is float
+//   i * norm_stride + row * norm_pitch + PS_NORM_MARGIN + col,
+// norm_pitch and norm_stride multiples of 4, so the 12 cells col0-2 ..
+// col0+9 a run needs from one row are 3 aligned R32G32B32A32 texels.
+#define PS_NORM_MARGIN 8
 
 // Push constants of the patch search kernels (16 ints, 64 bytes).
 #define PS_PC_FIELDS \
   int width; int height; int cols; int rows; \
   int chunk_images; int chunk_first_image; int images_per_slot; int slots_total; \
   int chunk_first_slot; int n_runs; int run_offset; int pitch; \
-  int image_stride; int pad0; int pad1; int pad2;
+  int image_stride; int norm_pitch; int norm_stride; int pad2;
 
 #endif

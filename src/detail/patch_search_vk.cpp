@@ -39,6 +39,7 @@ struct VkPatchSearch::Impl {
   vk::Context& ctx;
   int W, H, N, cols, rows, per_slot;
   int pitch, image_stride;  // device layout in words (patch_search_config.h)
+  int norm_pitch, norm_stride;  // |d|^2 table layout in floats
   struct Chunk {
     int first, count, first_slot, slots;
     vk::Buffer images, norms;
@@ -88,7 +89,9 @@ struct VkPatchSearch::Impl {
     pitch = (PS_MARGIN + W + 3 * PS_RUN + 8 + 3) / 4 * 4;
     image_stride = pitch * H;
     size_t by_texels = lim.maxTexelBufferElements / size_t(image_stride);
-    size_t by_norms = lim.maxStorageBufferRange / (cells * 4);
+    norm_pitch = (PS_NORM_MARGIN + cols + 12 + 3) / 4 * 4;  // room for the cells of the last run of a row
+    norm_stride = norm_pitch * rows;
+    size_t by_norms = lim.maxStorageBufferRange / (size_t(norm_stride) * 4);
     size_t by_dispatch = lim.maxComputeWorkGroupCount[1];  // norms kernel: one image per y
     size_t chunk_max = std::min({by_texels, by_norms, by_dispatch, size_t(1) << 20});
     // Keep a chunk a multiple of images_per_slot so slots never straddle chunks.
@@ -105,11 +108,12 @@ struct VkPatchSearch::Impl {
       slots_total += ch.slots;
       size_t bytes = size_t(ch.count) * size_t(image_stride) * 4;
       ch.images = vk::Buffer(ctx, bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
-      ch.norms = vk::Buffer(ctx, size_t(ch.count) * cells * 4,
+      size_t norm_bytes = size_t(ch.count) * size_t(norm_stride) * 4;
+      ch.norms = vk::Buffer(ctx, norm_bytes,
                             VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
       ch.images_view = vk::BufferView(ctx, ch.images, VK_FORMAT_R32_UINT, 0, bytes);
       ch.images_view4 = vk::BufferView(ctx, ch.images, VK_FORMAT_R32G32B32A32_UINT, 0, bytes);
-      ch.norms_view = vk::BufferView(ctx, ch.norms, VK_FORMAT_R32_SFLOAT, 0, size_t(ch.count) * cells * 4);
+      ch.norms_view = vk::BufferView(ctx, ch.norms, VK_FORMAT_R32G32B32A32_SFLOAT, 0, norm_bytes);
       vk::Recorder rec(ctx);
       // Re-lay rows at the padded pitch with zero margins.
       std::vector<uint8_t> staging;
@@ -128,6 +132,7 @@ struct VkPatchSearch::Impl {
       if (!staging.empty()) rec.upload(ch.images, staging.data(), bytes);
       SearchPC pc{};
       fill_pc(pc, ch);
+      rec.fill(ch.norms, 0);  // margins of the table are read (for skipped candidates): keep them defined
       rec.dispatch(norms_k, {vk::Binding::texel(ch.images_view), vk::Binding::buffer_of(ch.norms)}, &pc, sizeof pc,
                    uint32_t((cells + PS_LOCAL_1D - 1) / PS_LOCAL_1D), uint32_t(ch.count));
       rec.submit();
@@ -148,6 +153,8 @@ struct VkPatchSearch::Impl {
     pc.chunk_first_slot = ch.first_slot;
     pc.pitch = pitch;
     pc.image_stride = image_stride;
+    pc.norm_pitch = norm_pitch;
+    pc.norm_stride = norm_stride;
   }
 
 };
