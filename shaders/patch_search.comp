@@ -2,9 +2,8 @@
 // Exact 6x6 patch search (method.md).
 //
 // One invocation = one run of PS_RUN adjacent query patches x images_per_slot
-// database images. Runs start at columns col0 = 2 (mod PS_RUN) (col0 may be
-// -6..), so with the layout's left margin every window starts on a 4-word
-// boundary. For each image it fetches the 18-row window once, 4 pixels a
+// database images. Runs start at columns col0 = 2 (mod 4) (col0 >= -2), so
+// with the layout's left margin every window starts on a 4-word boundary. For each image it fetches the 18-row window once, 4 pixels a
 // fetch, and forms for the 25 grid positions of each query
 // cost = |q|^2 + |d|^2 - 2 q.d. All terms are integers below 2^24, so fp32
 // arithmetic is exact in any order: the result equals the integer SSD bit for

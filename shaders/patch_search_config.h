@@ -20,9 +20,9 @@
 // pitch and image_stride are multiples of 4 and the margins keep every
 // search window inside the image's own words, so the search can fetch
 // aligned groups of 4 pixels (one R32G32B32A32_UINT texel) with no clamping:
-// runs start at grid columns col0 = 2 (mod PS_RUN), col0 >= 2 - PS_RUN, so a
-// window starts at word PS_MARGIN + 3 (col0 - 2) >= 0, a multiple of 4
-// (PS_MARGIN = 3 * PS_RUN, PS_RUN a multiple of 4). The pitch leaves
+// runs start at grid columns col0 = 2 (mod 4), col0 >= -2, so a window
+// starts at word PS_MARGIN + 3 (col0 - 2) >= 0, a multiple of 4
+// (PS_MARGIN = 3 * PS_RUN >= 12, a multiple of 4). The pitch leaves
 // 3 * PS_RUN + 8 words on the right for the last run of a row.
 // Margin words are zero and only feed candidates outside the grid, which are
 // skipped.

@@ -188,14 +188,15 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
              return a.row == b.row && a.col == b.col;
            }), uq.end());
   // Runs of PS_RUN adjacent columns of one row share a fetched window; they
-  // start at col0 = PS_RUN_PHASE (mod PS_RUN) so every window is 4-word aligned.
+  // start at col0 = PS_RUN_PHASE (mod 4) so every window is 4-word aligned.
   static_assert(PS_RUN % 4 == 0, "window alignment needs PS_RUN to be a multiple of 4");
   std::vector<RunGpu> runs;
   for (size_t i = 0; i < uq.size();) {
     RunGpu r{};
     r.row = uq[i].row;
-    int rel = uq[i].col - PS_RUN_PHASE;
-    r.col0 = PS_RUN_PHASE + (rel >= 0 ? rel / PS_RUN : -((-rel + PS_RUN - 1) / PS_RUN)) * PS_RUN;
+    // The greatest col0 <= the first uncovered column with col0 = 2 (mod 4):
+    // alignment needs only that, so a run wastes at most 3 slots at its start.
+    r.col0 = uq[i].col - (((uq[i].col - PS_RUN_PHASE) % 4) + 4) % 4;
     for (int k = 0; k < PS_RUN; ++k) r.q[k] = -1;
     while (i < uq.size() && uq[i].row == r.row && uq[i].col < r.col0 + PS_RUN) {
       r.q[uq[i].col - r.col0] = int(i);
