@@ -164,7 +164,9 @@ TEST_F(VkPatchSearchTest, N4096SpansSeveralChunks) {
   Grid g = Grid::for_size(W, H);
   std::vector<PatchPos> queries = {{0, 0}, {40, 30}, {41, 30}, {g.cols - 1, g.rows - 1}, {77, 2}};
   VkPatchSearch s(ctx(), v);
-  if (ctx().props().limits.maxTexelBufferElements < size_t(N) * W * H) EXPECT_GT(s.chunks(), 1);
+  if (ctx().props().limits.maxTexelBufferElements < size_t(N) * W * H) {
+    EXPECT_GT(s.chunks(), 1);
+  }
   auto got = s.search(q.data(), queries);
   CpuPatchSearch cpu(v);
   expect_same(got, cpu.search(q.data(), queries));
@@ -205,7 +207,9 @@ TEST_F(VkPatchSearchTest, BlendEqualsCpuReference) {
     EXPECT_LE(maxd, 1) << W << "x" << H;
     EXPECT_TRUE(a.px == b.px) << "integer blending should be bit-equal";
     for (size_t i = 0; i < cov_gpu.size(); ++i)
-      if (!cov_gpu[i]) ASSERT_EQ(std::memcmp(a.px.data() + 4 * i, input.px.data() + 4 * i, 4), 0);
+      if (!cov_gpu[i]) {
+        ASSERT_EQ(std::memcmp(a.px.data() + 4 * i, input.px.data() + 4 * i, 4), 0);
+      }
   }
 }
 

@@ -77,21 +77,13 @@ static fs::path temp_beside(const fs::path& path) {
   return t;
 }
 
-void write_image_atomic(const fs::path& path, const Rgba8Image& img) {
-  cv::Mat rgba(img.height, img.width, CV_8UC4, const_cast<uint8_t*>(img.px.data()));
-  cv::Mat bgra;
-  cv::cvtColor(rgba, bgra, cv::COLOR_RGBA2BGRA);
-  // Keep alpha only when it carries information.
-  bool opaque = true;
-  for (size_t i = 3; i < img.px.size(); i += 4)
-    if (img.px[i] != 255) { opaque = false; break; }
-  cv::Mat out = bgra;
-  if (opaque) cv::cvtColor(bgra, out, cv::COLOR_BGRA2BGR);
+// cv::imwrite to a temporary name beside `path`, then rename.
+static void imwrite_atomic(const fs::path& path, const cv::Mat& m) {
   fs::path tmp = temp_beside(path);
   bool ok = false;
   try {
-    ok = cv::imwrite(tmp.string(), out);
-  } catch (const cv::Exception& e) {
+    ok = cv::imwrite(tmp.string(), m);
+  } catch (const cv::Exception&) {
     ok = false;
   }
   std::error_code ec;
@@ -104,6 +96,23 @@ void write_image_atomic(const fs::path& path, const Rgba8Image& img) {
     fs::remove(tmp, ec);
     throw InputError(where(path.string(), "", "cannot rename temporary file into place"));
   }
+}
+
+void write_image_atomic(const fs::path& path, const Rgba8Image& img) {
+  cv::Mat rgba(img.height, img.width, CV_8UC4, const_cast<uint8_t*>(img.px.data()));
+  cv::Mat bgra;
+  cv::cvtColor(rgba, bgra, cv::COLOR_RGBA2BGRA);
+  // Keep alpha only when it carries information.
+  bool opaque = true;
+  for (size_t i = 3; i < img.px.size(); i += 4)
+    if (img.px[i] != 255) { opaque = false; break; }
+  cv::Mat out = bgra;
+  if (opaque) cv::cvtColor(bgra, out, cv::COLOR_BGRA2BGR);
+  imwrite_atomic(path, out);
+}
+
+void write_grey_atomic(const fs::path& path, int width, int height, const uint8_t* grey) {
+  imwrite_atomic(path, cv::Mat(height, width, CV_8UC1, const_cast<uint8_t*>(grey)));
 }
 
 void write_text_atomic(const fs::path& path, const std::string& text) {

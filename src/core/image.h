@@ -36,6 +36,9 @@ std::vector<uint8_t> read_mask(const std::filesystem::path& path, int expect_w, 
 // Throws InputError when it cannot be written.
 void write_image_atomic(const std::filesystem::path& path, const Rgba8Image& img);
 
+// Writes a single-channel 8-bit image (e.g. a mask) the same way.
+void write_grey_atomic(const std::filesystem::path& path, int width, int height, const uint8_t* grey);
+
 // Writes text the same way (temp + rename).
 void write_text_atomic(const std::filesystem::path& path, const std::string& text);
 

@@ -275,28 +275,6 @@ Rgba8Image to_image(const cv::Mat& m) {
   return img;
 }
 
-// 8-bit single-channel PNG, written to a temporary name and renamed.
-void write_grey_png_atomic(const fs::path& path, const cv::Mat& grey) {
-  fs::path tmp = path;
-  tmp += ".tmp-" + std::to_string(::getpid()) + ".png";
-  bool ok = false;
-  try {
-    ok = cv::imwrite(tmp.string(), grey);
-  } catch (const cv::Exception&) {
-    ok = false;
-  }
-  std::error_code ec;
-  if (!ok) {
-    fs::remove(tmp, ec);
-    throw InputError(where(path.string(), "", "cannot write image"));
-  }
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw InputError(where(path.string(), "", "cannot rename temporary file into place"));
-  }
-}
-
 double round4(double v) { return std::round(v * 1e4) / 1e4; }
 
 nlohmann::ordered_json rect_json(const CropRect& r) {
@@ -502,7 +480,8 @@ ExampleSummary make_dlib_example(const fs::path& out_dir, const ExampleOptions& 
   cv::Mat mask = cv::Mat::zeros(H, W, CV_8UC1);
   std::vector<std::vector<cv::Point>> polys{poly};
   cv::fillPoly(mask, polys, cv::Scalar(255), cv::LINE_8, kShift);
-  write_grey_png_atomic(out_dir / "mask.png", mask);
+  CV_Assert(mask.type() == CV_8UC1 && mask.isContinuous());
+  write_grey_atomic(out_dir / "mask.png", mask.cols, mask.rows, mask.data);
 
   ExampleSummary sum;
   sum.db_images = db.count();
