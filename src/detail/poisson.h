@@ -55,6 +55,10 @@ struct PoissonSolution {
 PoissonSolution poisson_solve_reference(const Rgba8Image& frame, const Rgba8Image& guide,
                                         const std::vector<uint8_t>& omega);
 
+// The frame as a PoissonSolution (f = f* everywhere): where solvers start
+// from and what they return outside Omega.
+PoissonSolution poisson_frame_solution(const Rgba8Image& frame);
+
 // Rounds each value to nearest (halves away from zero), clamps to 0..255;
 // alpha is taken from `frame`. Outside Omega this is the frame, bit for bit.
 Rgba8Image poisson_to_image(const PoissonSolution& sol, const Rgba8Image& frame);

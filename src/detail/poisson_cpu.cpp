@@ -38,7 +38,10 @@ void check_inputs(const char* fn, const Rgba8Image& frame, const Rgba8Image& gui
                                     std::to_string(x) + "," + std::to_string(y) + ")");
 }
 
-PoissonSolution frame_solution(const Rgba8Image& frame) {
+
+}  // namespace
+
+PoissonSolution poisson_frame_solution(const Rgba8Image& frame) {
   PoissonSolution s;
   s.width = frame.width;
   s.height = frame.height;
@@ -48,8 +51,6 @@ PoissonSolution frame_solution(const Rgba8Image& frame) {
     for (int c = 0; c < 3; ++c) s.rgb[p * 3 + c] = frame.px[p * 4 + c];
   return s;
 }
-
-}  // namespace
 
 std::vector<uint8_t> seamless_region(int w, int h, const std::vector<uint8_t>& mask,
                                      const std::vector<uint8_t>& covered) {
@@ -73,7 +74,7 @@ PoissonSolution poisson_solve_reference(const Rgba8Image& frame, const Rgba8Imag
   check_inputs("poisson_solve_reference", frame, guide, omega);
   const int w = frame.width, h = frame.height;
   const size_t n = size_t(w) * size_t(h);
-  PoissonSolution sol = frame_solution(frame);
+  PoissonSolution sol = poisson_frame_solution(frame);
 
   // Unknown numbering: Omega pixels in row-major order.
   std::vector<int> idx(n, -1);
@@ -144,7 +145,7 @@ PoissonSolution poisson_solve_jacobi_cpu(const Rgba8Image& frame, const Rgba8Ima
   std::vector<uint32_t> cells;  // Omega pixels, row-major
   for (size_t p = 0; p < n; ++p)
     if (omega[p]) cells.push_back(uint32_t(p));
-  PoissonSolution sol = frame_solution(frame);
+  PoissonSolution sol = poisson_frame_solution(frame);
   if (cells.empty()) return sol;
 
   // h = f - g on the whole image, 3 floats a pixel; outside Omega fixed at f* - g.

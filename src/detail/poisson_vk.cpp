@@ -668,13 +668,7 @@ PoissonSolution VkPoisson::solve_float(const Rgba8Image& frame, const Rgba8Image
   std::vector<float> h;
   int bx = 0, by = 0, W0 = 0, H0 = 0;
   const bool any = impl_->run(frame, guide, omega, opt, st, h, bx, by, W0, H0);
-  PoissonSolution sol;
-  sol.width = frame.width;
-  sol.height = frame.height;
-  const size_t n = size_t(frame.width) * size_t(frame.height);
-  sol.rgb.resize(n * 3);
-  for (size_t p = 0; p < n; ++p)
-    for (int c = 0; c < 3; ++c) sol.rgb[p * 3 + c] = frame.px[p * 4 + c];
+  PoissonSolution sol = poisson_frame_solution(frame);
   if (any) {
     for (int y = 1; y < H0 - 1; ++y)
       for (int x = 1; x < W0 - 1; ++x) {
