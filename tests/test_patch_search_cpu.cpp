@@ -14,6 +14,7 @@
 #include "detail/grid.h"
 #include "detail/patch_search.h"
 #include "mouthdb/mouth_db.h"
+#include "test_support.h"
 
 namespace im {
 namespace {
@@ -43,12 +44,7 @@ std::vector<uint8_t> random_image(int w, int h, uint32_t seed) {
   return img;
 }
 
-std::vector<PatchPos> all_queries(const Grid& g) {
-  std::vector<PatchPos> q;
-  for (int r = 0; r < g.rows; ++r)
-    for (int c = 0; c < g.cols; ++c) q.push_back({c, r});
-  return q;
-}
+std::vector<PatchPos> all_queries(const Grid& g) { return test::all_patches(g); }
 
 // The four corners, the cells next to them, the middle of each border, the centre.
 std::vector<PatchPos> border_queries(const Grid& g) {

@@ -15,26 +15,8 @@ namespace {
 
 using test::ctx;
 
-// Fast deterministic filler for large databases (xorshift64*).
-std::vector<uint8_t> noise(size_t bytes, uint64_t seed) {
-  std::vector<uint8_t> v(bytes);
-  uint64_t s = seed * 0x9E3779B97F4A7C15ull + 1;
-  size_t i = 0;
-  for (; i + 8 <= bytes; i += 8) {
-    s ^= s >> 12; s ^= s << 25; s ^= s >> 27;
-    uint64_t r = s * 2685821657736338717ull;
-    std::memcpy(v.data() + i, &r, 8);
-  }
-  for (; i < bytes; ++i) v[i] = uint8_t(i * 131 + seed);
-  return v;
-}
-
-std::vector<PatchPos> all_patches(const Grid& g) {
-  std::vector<PatchPos> q;
-  for (int r = 0; r < g.rows; ++r)
-    for (int c = 0; c < g.cols; ++c) q.push_back({c, r});
-  return q;
-}
+using test::all_patches;
+using test::noise;
 
 void expect_same(const std::vector<NnfEntry>& got, const std::vector<NnfEntry>& want) {
   ASSERT_EQ(got.size(), want.size());
@@ -187,12 +169,7 @@ TEST_F(VkPatchSearchTest, BlendEqualsCpuReference) {
     MouthDbView v{W, H, N, db.data()};
     Grid g = Grid::for_size(W, H);
     // A mask blob: searched patches are those touching it.
-    std::vector<uint8_t> mask(size_t(W) * H, 0);
-    for (int y = 0; y < H; ++y)
-      for (int x = 0; x < W; ++x) {
-        double dx = (x - W * 0.45) / (W * 0.3), dy = (y - H * 0.5) / (H * 0.25);
-        if (dx * dx + dy * dy < 1) mask[size_t(y) * W + x] = 255;
-      }
+    std::vector<uint8_t> mask = test::ellipse_mask(W, H, W * 0.45, H * 0.5, W * 0.3, H * 0.25);
     auto queries = searched_patches(g, mask.data());
     ASSERT_FALSE(queries.empty());
     VkPatchSearch s(ctx(), v);

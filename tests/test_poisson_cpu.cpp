@@ -12,6 +12,7 @@
 
 #include "core/image.h"
 #include "detail/poisson.h"
+#include "test_support.h"
 
 using namespace im;
 
@@ -40,14 +41,9 @@ Rgba8Image textured_image(int w, int h, std::mt19937& rng, int lo = 0, int hi = 
   return img;
 }
 
+// Omega as 0/1 bytes.
 std::vector<uint8_t> ellipse(int w, int h, double cx, double cy, double rx, double ry) {
-  std::vector<uint8_t> m(size_t(w) * h, 0);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const double a = (x - cx) / rx, b = (y - cy) / ry;
-      if (a * a + b * b <= 1.0) m[size_t(y) * w + x] = 1;
-    }
-  return m;
+  return test::ellipse_mask(w, h, cx, cy, rx, ry, 1);
 }
 
 size_t count(const std::vector<uint8_t>& m) {

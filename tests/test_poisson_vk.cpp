@@ -38,15 +38,7 @@ Rgba8Image crop(const Rgba8Image& src, int x0, int y0, int w, int h, int add) {
   return o;
 }
 
-std::vector<uint8_t> ellipse_mask(int w, int h, double cx, double cy, double rx, double ry) {
-  std::vector<uint8_t> m(size_t(w) * h, 0);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const double a = (x - cx) / rx, b = (y - cy) / ry;
-      if (a * a + b * b <= 1.0) m[size_t(y) * w + x] = 255;
-    }
-  return m;
-}
+using test::ellipse_mask;
 
 Rgba8Image random_image(int w, int h, uint32_t seed) {
   Rgba8Image img(w, h);

@@ -5,9 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
-#include <random>
+#include <cstring>
 #include <vector>
 
+#include "detail/grid.h"
 #include "vk/context.h"
 
 namespace im::test {
@@ -26,12 +27,44 @@ class VkTest : public ::testing::Test {
   int errors_before_ = 0;
 };
 
-// Deterministic RGBA8 noise (alpha random too: it must be ignored).
-inline std::vector<uint8_t> random_rgba(size_t pixels, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::vector<uint8_t> v(pixels * 4);
-  for (auto& b : v) b = uint8_t(rng() >> 24);
+// Deterministic noise bytes (xorshift64*): fast enough for the 794 MB
+// databases of the N = 4,096 tests.
+inline std::vector<uint8_t> noise(size_t bytes, uint64_t seed) {
+  std::vector<uint8_t> v(bytes);
+  uint64_t s = seed * 0x9E3779B97F4A7C15ull + 1;
+  size_t i = 0;
+  for (; i + 8 <= bytes; i += 8) {
+    s ^= s >> 12;
+    s ^= s << 25;
+    s ^= s >> 27;
+    const uint64_t r = s * 2685821657736338717ull;
+    std::memcpy(v.data() + i, &r, 8);
+  }
+  for (; i < bytes; ++i) v[i] = uint8_t(i * 131 + seed);
   return v;
+}
+
+// Deterministic RGBA8 noise (alpha random too: it must be ignored).
+inline std::vector<uint8_t> random_rgba(size_t pixels, uint64_t seed) { return noise(pixels * 4, seed); }
+
+// Every grid patch, row-major.
+inline std::vector<PatchPos> all_patches(const Grid& g) {
+  std::vector<PatchPos> q;
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c) q.push_back({c, r});
+  return q;
+}
+
+// w*h bytes: `value` inside the ellipse ((x-cx)/rx)^2 + ((y-cy)/ry)^2 <= 1, else 0.
+inline std::vector<uint8_t> ellipse_mask(int w, int h, double cx, double cy, double rx, double ry,
+                                         uint8_t value = 255) {
+  std::vector<uint8_t> m(size_t(w) * h, 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const double a = (x - cx) / rx, b = (y - cy) / ry;
+      if (a * a + b * b <= 1.0) m[size_t(y) * w + x] = value;
+    }
+  return m;
 }
 
 }  // namespace im::test

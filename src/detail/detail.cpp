@@ -18,8 +18,7 @@ double ms_since(Clock::time_point t) { return std::chrono::duration<double, std:
 struct Detailer::Impl {
   Backend backend;
   int W, H;
-  std::vector<uint8_t> db_copy;  // the CPU blend reads the database; kept only for Backend::Cpu
-  MouthDbView view;
+  MouthDbView view;  // the caller's database; the CPU blend reads it (Backend::Cpu)
   std::unique_ptr<VkPatchSearch> gpu;
   std::unique_ptr<CpuPatchSearch> cpu;
   std::unique_ptr<VkPoisson> poisson;
@@ -35,8 +34,7 @@ Detailer::Detailer(vk::Context* ctx, const MouthDb& db, Backend backend) : impl_
     m.gpu = std::make_unique<VkPatchSearch>(*ctx, im::view(db));
     m.poisson = std::make_unique<VkPoisson>(*ctx);
   } else {
-    m.db_copy = db.rgba;
-    m.view = {db.width, db.height, db.count(), m.db_copy.data()};
+    m.view = im::view(db);
     m.cpu = std::make_unique<CpuPatchSearch>(m.view);
   }
 }

@@ -36,7 +36,8 @@ struct DetailStats {
 class Detailer {
  public:
   // Uploads the database once (Vulkan) or re-lays it (CPU). `ctx` may be
-  // null for Backend::Cpu.
+  // null for Backend::Cpu. With Backend::Cpu the blend reads `db` itself, so
+  // `db` must outlive the Detailer (it is not copied).
   Detailer(vk::Context* ctx, const MouthDb& db, Backend backend);
   ~Detailer();
   Detailer(const Detailer&) = delete;

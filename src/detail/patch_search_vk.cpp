@@ -149,7 +149,7 @@ struct VkPatchSearch::Impl {
     pc.chunk_images = ch.count;
     pc.chunk_first_image = ch.first;
     pc.images_per_slot = per_slot;
-    pc.slots_total = 0;  // set by caller
+    pc.slots_total = slots_total;  // final once the constructor has made every chunk
     pc.chunk_first_slot = ch.first_slot;
     pc.pitch = pitch;
     pc.image_stride = image_stride;
@@ -229,7 +229,6 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
   for (const Impl::Chunk& ch : m.chunks) {
     SearchPC pc{};
     m.fill_pc(pc, ch);
-    pc.slots_total = m.slots_total;
     pc.n_runs = int(runs.size());
     pc.run_offset = 0;
     rec.dispatch(m.search_k,
