@@ -19,8 +19,10 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenImageIO REQUIRED)  # image headers are read before decoding (size limits)
-find_package(TinyGLTF REQUIRED)     # glTF animations and teeth models (later stages)
+find_package(TinyGLTF REQUIRED)     # glTF animations (synthetic speaker, loaders) and teeth models
 find_program(GLSLC glslc REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)  # checksums of packed databases
 
 # Warnings on an INTERFACE target so every target of ours gets the same ones.
 add_library(innermouth_warnings INTERFACE)
@@ -55,6 +57,7 @@ add_library(innermouth_core STATIC ${CORE_SOURCES} ${EMBED_CPP})
 target_include_directories(innermouth_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/shaders)
 target_link_libraries(innermouth_core
   PUBLIC Vulkan::Vulkan ${OpenCV_LIBS} glm::glm nlohmann_json::nlohmann_json Threads::Threads Eigen3::Eigen OpenImageIO::OpenImageIO
+         TinyGLTF::TinyGLTF PkgConfig::XXHASH
   PRIVATE innermouth_warnings)
 # The fast CPU reference picks AVX2 at run time (function multiversioning), so
 # the binaries run on any x86-64; INNERMOUTH_NATIVE tunes everything for this CPU.

@@ -13,6 +13,7 @@ PACKAGES=(
   libtinygltf-dev libopenimageio-dev openimageio-tools
   libgtest-dev libgmock-dev
   libdlib19.1 libdlib-data
+  libxxhash-dev
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -24,6 +25,23 @@ if [ ${#missing[@]} -gt 0 ]; then
   [ "$(id -u)" -eq 0 ] || SUDO="sudo"
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# The Khronos glTF validator (npm package gltf-validator, pinned) checks the
+# synthetic speaker's animation in the tests: tools/gltf_validate.mjs.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  echo "setup: installing nodejs npm"
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends nodejs npm
+fi
+GLTF_VALIDATOR_VERSION=2.0.0-dev.3.10
+if ! grep -qs "\"version\": \"$GLTF_VALIDATOR_VERSION\"" build/npm/node_modules/gltf-validator/package.json; then
+  echo "setup: npm install gltf-validator@$GLTF_VALIDATOR_VERSION into build/npm"
+  mkdir -p build/npm
+  npm install --prefix build/npm --no-save --no-audit --no-fund --loglevel=error \
+    "gltf-validator@$GLTF_VALIDATOR_VERSION" > build/npm.log 2>&1 || { cat build/npm.log; exit 1; }
 fi
 
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release > build.log 2>&1 || { cat build.log; exit 1; }
