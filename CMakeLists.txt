@@ -65,7 +65,8 @@ if(INNERMOUTH_NATIVE)
   target_compile_options(innermouth_core PRIVATE -march=native)
 endif()
 
-add_executable(innermouth src/cli/main.cpp)
+file(GLOB CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
+add_executable(innermouth ${CLI_SOURCES})
 target_link_libraries(innermouth PRIVATE innermouth_core CLI11::CLI11 innermouth_warnings)
 set_target_properties(innermouth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

@@ -167,7 +167,7 @@ TEST(MouthDb, MissingDirectory) {
 TEST(MouthDb, DirectoryIsAFile) {
   TempDir tmp;
   write_file(tmp.path() / "f", "x");
-  expect_error(tmp.path() / "f", {"manifest.json", "not a directory"});
+  expect_error(tmp.path() / "f", {"f", "not an innermouth pack"});  // a file is read as a pack
 }
 
 TEST(MouthDb, MissingManifest) {

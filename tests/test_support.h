@@ -6,12 +6,40 @@
 
 #include <cstdint>
 #include <cstring>
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <unistd.h>
 #include <vector>
 
 #include "detail/grid.h"
 #include "vk/context.h"
 
 namespace im::test {
+
+// A fresh directory under the system temp dir, removed at the end.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag = "t") {
+    static std::atomic<int> counter{0};
+    auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
+    path_ = std::filesystem::temp_directory_path() /
+            ("im-test-" + tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(stamp) + "-" +
+             std::to_string(counter++));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
 
 // The process-wide context, created on first use with Validation::Required.
 vk::Context& ctx();

@@ -12,6 +12,8 @@
 
 #include "core/error.h"
 #include "core/image.h"
+#include "core/problems.h"
+#include "pack/pack.h"
 
 namespace im {
 namespace fs = std::filesystem;
@@ -39,7 +41,12 @@ std::string one_line(std::string s) {
   return s;
 }
 
-std::string quote_str(const std::string& s) { return "\"" + one_line(s) + "\""; }
+// (Built with append: GCC 12 warns falsely (-Wrestrict) on "\"" + string.)
+std::string quote_str(const std::string& s) {
+  std::string q = "\"";
+  q.append(one_line(s)).append("\"");
+  return q;
+}
 
 std::string describe(const nlohmann::json& v) {
   std::string d = v.dump();
@@ -185,103 +192,241 @@ std::pair<size_t, std::string> parallel_for_first_error(size_t n, Job job) {
 
 }  // namespace
 
-MouthDb load_mouth_db(const fs::path& dir) {
-  const fs::path manifest = dir / "manifest.json";
-  const std::string mp = manifest.string();
-  const std::string text = read_manifest_text(dir, manifest);
+namespace {
 
+// Parses and validates the manifest text. Entry-level problems (a bad file
+// name, a duplicate) are reported and the entry is skipped, so `db check`
+// sees all of them; a problem that makes the rest meaningless (bad JSON, no
+// "images") ends the parse. Returns false when the manifest is unusable.
+// `dir` empty: the manifest came from a pack, whose images are not files, so
+// paths are checked for form only.
+bool parse_manifest(const std::string& text, const std::string& mp, const fs::path& dir, Problems& p, MouthDb& db,
+                    std::vector<fs::path>* paths, std::vector<size_t>* entry_index) {
   nlohmann::json m;
   try {
     m = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(where(mp, "", "invalid JSON at byte " + std::to_string(e.byte) + ": " + one_line(e.what())));
+    p.add(mp, "", "invalid JSON at byte " + std::to_string(e.byte) + ": " + one_line(e.what()));
+    return false;
   }
-  if (!m.is_object()) throw InputError(where(mp, "", "expected a JSON object at the top level, got " + describe(m)));
-
+  if (!m.is_object()) {
+    p.add(mp, "", "expected a JSON object at the top level, got " + describe(m));
+    return false;
+  }
+  bool ok = true;
   auto fmt = m.find("format");
-  if (fmt == m.end()) throw InputError(where(mp, "format", "missing; expected \"innermouth-mouth-db\""));
-  if (!fmt->is_string() || fmt->get<std::string>() != kFormat)
-    throw InputError(where(mp, "format", "expected \"innermouth-mouth-db\", got " + describe(*fmt)));
-
+  if (fmt == m.end()) {
+    p.add(mp, "format", "missing; expected \"innermouth-mouth-db\"");
+    ok = false;
+  } else if (!fmt->is_string() || fmt->get<std::string>() != kFormat) {
+    p.add(mp, "format", "expected \"innermouth-mouth-db\", got " + describe(*fmt));
+    return false;  // another kind of file: nothing else here can be judged
+  }
   auto ver = m.find("version");
-  if (ver == m.end()) throw InputError(where(mp, "version", "missing; expected 1"));
-  const bool is_one = ver->is_number_unsigned() ? ver->get<uint64_t>() == 1
-                      : ver->is_number_integer()  ? ver->get<long long>() == 1
-                                                  : false;
-  if (!is_one)
-    throw InputError(where(mp, "version", "expected 1, got " + describe(*ver)));
-
-  MouthDb db;
-  db.dir = dir;
-  db.width = read_side(m, mp, "width");
-  db.height = read_side(m, mp, "height");
+  if (ver == m.end()) {
+    p.add(mp, "version", "missing; expected 1");
+    ok = false;
+  } else {
+    const bool is_one = ver->is_number_unsigned() ? ver->get<uint64_t>() == 1
+                        : ver->is_number_integer()  ? ver->get<long long>() == 1
+                                                    : false;
+    if (!is_one) {
+      p.add(mp, "version", "expected 1, got " + describe(*ver));
+      return false;  // a later version may mean something else by every key
+    }
+  }
+  for (const char* key : {"width", "height"}) {
+    try {
+      (std::string(key) == "width" ? db.width : db.height) = read_side(m, mp, key);
+    } catch (const InputError& e) {
+      p.add_line(e.what());
+      ok = false;
+    }
+  }
 
   auto imgs = m.find("images");
-  if (imgs == m.end()) throw InputError(where(mp, "images", "missing; expected a non-empty array of images"));
-  if (!imgs->is_array()) throw InputError(where(mp, "images", "expected an array of images, got " + describe(*imgs)));
-  if (imgs->empty()) throw InputError(where(mp, "images", "zero images; expected at least one"));
+  if (imgs == m.end()) {
+    p.add(mp, "images", "missing; expected a non-empty array of images");
+    return false;
+  }
+  if (!imgs->is_array()) {
+    p.add(mp, "images", "expected an array of images, got " + describe(*imgs));
+    return false;
+  }
+  if (imgs->empty()) {
+    p.add(mp, "images", "zero images; expected at least one");
+    return false;
+  }
 
-  std::error_code ec;
-  fs::path dir_canon = fs::weakly_canonical(fs::absolute(dir, ec), ec);
-  if (ec) throw InputError(where(mp, "", "cannot resolve the database directory: " + one_line(ec.message())));
+  fs::path dir_canon;
+  if (!dir.empty()) {
+    std::error_code ec;
+    dir_canon = fs::weakly_canonical(fs::absolute(dir, ec), ec);
+    if (ec) {
+      p.add(mp, "", "cannot resolve the database directory: " + one_line(ec.message()));
+      return false;
+    }
+  }
 
   std::map<std::string, size_t> seen;  // canonical path -> first entry index
-  std::vector<fs::path> paths;
   db.entries.reserve(imgs->size());
-  paths.reserve(imgs->size());
   for (size_t k = 0; k < imgs->size(); ++k) {
     const nlohmann::json& e = (*imgs)[k];
     const std::string base = "images[" + std::to_string(k) + "]";
-    if (!e.is_object()) throw InputError(where(mp, base, "expected an object with a \"file\" string, got " + describe(e)));
+    if (!e.is_object()) {
+      p.add(mp, base, "expected an object with a \"file\" string, got " + describe(e));
+      ok = false;
+      continue;
+    }
     MouthDbEntry ent;
     auto f = e.find("file");
-    if (f == e.end()) throw InputError(where(mp, entry_field(k, "file"), "missing; expected a file name string"));
-    if (!f->is_string())
-      throw InputError(where(mp, entry_field(k, "file"), "expected a file name string, got " + describe(*f)));
+    if (f == e.end()) {
+      p.add(mp, entry_field(k, "file"), "missing; expected a file name string");
+      ok = false;
+      continue;
+    }
+    if (!f->is_string()) {
+      p.add(mp, entry_field(k, "file"), "expected a file name string, got " + describe(*f));
+      ok = false;
+      continue;
+    }
     ent.file = f->get<std::string>();
+    bool entry_ok = true;
     for (const char* key : {"subject", "label"}) {
       auto s = e.find(key);
       if (s == e.end()) continue;
-      if (!s->is_string()) throw InputError(where(mp, entry_field(k, key), "expected a string, got " + describe(*s)));
+      if (!s->is_string()) {
+        p.add(mp, entry_field(k, key), "expected a string, got " + describe(*s));
+        entry_ok = false;
+        continue;
+      }
       (std::string(key) == "subject" ? ent.subject : ent.label) = s->get<std::string>();
     }
-    fs::path canon = check_entry_path(dir_canon, dir, ent.file, mp, entry_field(k, "file"));
-    auto [it, fresh] = seen.emplace(canon.string(), k);
-    if (!fresh)
-      throw InputError(where(mp, entry_field(k, "file"), "expected each image once, but " + quote_str(ent.file) +
-                                                           " is also images[" + std::to_string(it->second) + "].file"));
-    paths.push_back(dir / fs::path(ent.file).lexically_normal());
+    std::string key_for_dup;
+    try {
+      if (dir.empty()) {
+        // Packed: the same rules of form, against a notional root.
+        check_entry_path(fs::path("/"), fs::path("/"), ent.file, mp, entry_field(k, "file"));
+        key_for_dup = fs::path(ent.file).lexically_normal().string();
+      } else {
+        key_for_dup = check_entry_path(dir_canon, dir, ent.file, mp, entry_field(k, "file")).string();
+      }
+    } catch (const InputError& ex) {
+      p.add_line(ex.what());
+      ok = false;
+      continue;
+    }
+    auto [it, fresh] = seen.emplace(key_for_dup, k);
+    if (!fresh) {
+      p.add(mp, entry_field(k, "file"), "expected each image once, but " + quote_str(ent.file) +
+                                            " is also images[" + std::to_string(it->second) + "].file");
+      ok = false;
+      continue;
+    }
+    if (!entry_ok) {
+      ok = false;
+      continue;
+    }
+    if (paths) paths->push_back(dir / fs::path(ent.file).lexically_normal());
+    if (entry_index) entry_index->push_back(k);
     db.entries.push_back(std::move(ent));
   }
+  return ok;
+}
 
-  const size_t n = db.entries.size();
+// Loads (into db.rgba when `store`) or only checks every image file, on a
+// few threads. Every problem goes to `p`, in entry order.
+void load_images(const std::string& mp, Problems& p, MouthDb& db, const std::vector<fs::path>& paths,
+                 const std::vector<size_t>& entry_index, bool store) {
+  const size_t n = paths.size();
   const size_t bytes = db.image_bytes();
-  try {
-    db.rgba.assign(n * bytes, 0);
-  } catch (const std::bad_alloc&) {
-    throw InputError(where(mp, "images", "not enough memory for " + std::to_string(n) + " images of " +
-                                             std::to_string(db.width) + "x" + std::to_string(db.height)));
+  const bool sized = db.width > 0 && db.height > 0;
+  if (store) {
+    try {
+      db.rgba.assign(n * bytes, 0);
+    } catch (const std::bad_alloc&) {
+      p.add(mp, "images", "not enough memory for " + std::to_string(n) + " images of " + std::to_string(db.width) +
+                              "x" + std::to_string(db.height));
+      return;
+    }
   }
-  auto [bad, msg] = parallel_for_first_error(n, [&](size_t k) -> std::string {
+  auto job = [&](size_t k) -> std::string {
+    const size_t ek = entry_index[k];
     Rgba8Image img;
     try {
       img = read_image(paths[k]);
     } catch (const InputError& e) {
-      return where(mp, entry_field(k, "file"), "cannot load image (" + one_line(e.what()) + ")");
+      return where(mp, entry_field(ek, "file"), "cannot load image (" + one_line(e.what()) + ")");
     }
-    if (img.width != db.width || img.height != db.height)
-      return where(mp, entry_field(k, "file"),
+    if (sized && (img.width != db.width || img.height != db.height))
+      return where(mp, entry_field(ek, "file"),
                    "image " + paths[k].string() + " has the wrong size: expected " + std::to_string(db.width) + "x" +
                        std::to_string(db.height) + ", got " + std::to_string(img.width) + "x" +
                        std::to_string(img.height));
-    std::copy(img.px.begin(), img.px.end(), db.rgba.begin() + std::ptrdiff_t(k * bytes));
+    if (store) std::copy(img.px.begin(), img.px.end(), db.rgba.begin() + std::ptrdiff_t(k * bytes));
     return {};
-  });
-  if (bad < n) {
-    // Errors from outside read_image (e.g. bad_alloc) come without a location.
-    if (msg.rfind(mp, 0) != 0) msg = where(mp, entry_field(bad, "file"), msg);
-    throw InputError(msg);
+  };
+  if (!p.collecting()) {
+    auto [bad, msg] = parallel_for_first_error(n, job);
+    if (bad < n) {
+      // Errors from outside read_image (e.g. bad_alloc) come without a location.
+      if (msg.rfind(mp, 0) != 0) msg = where(mp, entry_field(entry_index[bad], "file"), msg);
+      p.add_line(msg);
+    }
+    return;
   }
+  std::vector<std::string> errs(n);
+  parallel_for_first_error(n, [&](size_t k) -> std::string {
+    try {
+      errs[k] = job(k);
+    } catch (const std::exception& e) {
+      errs[k] = where(mp, entry_field(entry_index[k], "file"), one_line(e.what()));
+    }
+    return {};  // never stop: every image is checked
+  });
+  for (const auto& e : errs)
+    if (!e.empty()) p.add_line(e);
+}
+
+}  // namespace
+
+MouthDb load_mouth_db(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) return load_mouth_db_pack(path);
+  const fs::path manifest = path / "manifest.json";
+  const std::string mp = manifest.string();
+  const std::string text = read_manifest_text(path, manifest);
+  Problems p(Problems::Mode::kThrowFirst);
+  MouthDb db;
+  db.dir = path;
+  std::vector<fs::path> paths;
+  std::vector<size_t> index;
+  parse_manifest(text, mp, path, p, db, &paths, &index);
+  load_images(mp, p, db, paths, index, true);
+  return db;
+}
+
+void check_mouth_db(const fs::path& dir, Problems& p) {
+  const fs::path manifest = dir / "manifest.json";
+  const std::string mp = manifest.string();
+  std::string text;
+  try {
+    text = read_manifest_text(dir, manifest);
+  } catch (const InputError& e) {
+    p.add_line(e.what());
+    return;
+  }
+  MouthDb db;
+  db.dir = dir;
+  std::vector<fs::path> paths;
+  std::vector<size_t> index;
+  parse_manifest(text, mp, dir, p, db, &paths, &index);
+  load_images(mp, p, db, paths, index, false);
+}
+
+MouthDb parse_mouth_manifest(const std::string& text, const std::string& label, Problems& p) {
+  MouthDb db;
+  parse_manifest(text, label, fs::path(), p, db, nullptr, nullptr);
   return db;
 }
 
@@ -354,6 +499,30 @@ void write_mouth_db(const fs::path& dir, const MouthDb& db) {
     throw InputError(where(mp, "images", "cannot encode the manifest: " + one_line(e.what())));
   }
   write_text_atomic(manifest, text);
+}
+
+}  // namespace im
+
+namespace im {
+
+std::string read_db_manifest(const std::filesystem::path& dir) { return read_manifest_text(dir, dir / "manifest.json"); }
+
+MouthDb load_mouth_db_pack(const std::filesystem::path& path) {
+  auto pack = Pack::open(path, PackKind::kMouthDb);
+  const std::string label = path.string() + ": manifest";
+  Problems p(Problems::Mode::kThrowFirst);
+  MouthDb db = parse_mouth_manifest(pack->manifest(), label, p);
+  const PackHeader& h = pack->header();
+  if (size_t(db.count()) != h.count || uint32_t(db.width) != h.width || uint32_t(db.height) != h.height)
+    throw InputError(where(path.string(), "header",
+                           "the stored manifest lists " + std::to_string(db.count()) + " images of " +
+                               std::to_string(db.width) + "x" + std::to_string(db.height) + ", the data holds " +
+                               std::to_string(h.count) + " of " + std::to_string(h.width) + "x" +
+                               std::to_string(h.height)));
+  db.dir = path;
+  db.mapped = pack->data();
+  db.mapping = pack;
+  return db;
 }
 
 }  // namespace im

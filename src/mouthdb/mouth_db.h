@@ -4,10 +4,13 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace im {
+
+class Problems;
 
 struct MouthDbEntry {
   std::string file;     // as written in the manifest, relative to it
@@ -20,11 +23,17 @@ struct MouthDb {
   int width = 0, height = 0;
   std::vector<MouthDbEntry> entries;
   // All images, RGBA8, one after another: count() * width * height * 4 bytes.
+  // Either owned here (a directory load, or built in memory) ...
   std::vector<uint8_t> rgba;
+  // ... or, for a pack, a read-only mapping of the pack file that `mapping`
+  // keeps alive (then rgba is empty).
+  const uint8_t* mapped = nullptr;
+  std::shared_ptr<const void> mapping;
 
   int count() const { return int(entries.size()); }
   size_t image_bytes() const { return size_t(width) * size_t(height) * 4; }
-  const uint8_t* image(int i) const { return rgba.data() + size_t(i) * image_bytes(); }
+  const uint8_t* data() const { return mapped ? mapped : rgba.data(); }
+  const uint8_t* image(int i) const { return data() + size_t(i) * image_bytes(); }
 };
 
 // A non-owning view of N images of W x H RGBA8 laid out as in MouthDb::rgba.
@@ -36,15 +45,34 @@ struct MouthDbView {
   size_t image_bytes() const { return size_t(width) * size_t(height) * 4; }
   const uint8_t* image(int i) const { return rgba + size_t(i) * image_bytes(); }
 };
-inline MouthDbView view(const MouthDb& db) { return {db.width, db.height, db.count(), db.rgba.data()}; }
+inline MouthDbView view(const MouthDb& db) { return {db.width, db.height, db.count(), db.data()}; }
 
-// Loads and validates a database directory. Throws InputError with one line
+// Loads and validates a database directory, or a pack file written by
+// `innermouth db pack` (then load_mouth_db_pack). Throws InputError with one line
 // "FILE: FIELD: what was expected" for: missing or unreadable manifest, bad
 // JSON, wrong or missing "format"/"version"/"width"/"height"/"images" keys or
 // types, zero images, an entry without "file", a path that is absolute or
 // leaves the database directory, a missing or corrupt image, an image whose
 // size differs from width x height.
-MouthDb load_mouth_db(const std::filesystem::path& dir);
+MouthDb load_mouth_db(const std::filesystem::path& dir_or_pack);
+
+// Checks a database directory like load_mouth_db, but reports every problem
+// to `p` (use Problems::Mode::kCollectAll) instead of stopping at the first:
+// every manifest entry and every image is looked at.
+void check_mouth_db(const std::filesystem::path& dir, Problems& p);
+
+// Validates manifest text alone (no image files are read; file names are
+// checked for form only). `label` names it in messages. Used for packs.
+MouthDb parse_mouth_manifest(const std::string& text, const std::string& label, Problems& p);
+
+// Maps a pack (src/pack/pack.h) of kind mouth database: verifies the header,
+// version and checksums, validates the stored manifest, and returns a
+// database whose pixels are the mapped file (no copy).
+MouthDb load_mouth_db_pack(const std::filesystem::path& pack);
+
+// Reads manifest.json of a database directory as text (InputError when the
+// directory or the file is missing or unreadable).
+std::string read_db_manifest(const std::filesystem::path& dir);
 
 // Writes a database directory (manifest + PNG files) from in-memory images;
 // used by the example builder and tests. Files are written temp-then-rename.
