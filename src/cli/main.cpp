@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/commands.h"
 #include "core/error.h"
 #include "core/image.h"
 #include "detail/detail.h"
@@ -182,6 +183,8 @@ int main(int argc, char** argv) {
   demo->add_option("--device", demo_args.device, "Vulkan device: name substring or index");
   demo->add_flag("--cpu", demo_args.cpu, "Use the CPU reference implementations instead of Vulkan");
 
+  std::vector<cli::Runner> runners = {cli::setup_db(app)};
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -198,6 +201,10 @@ int main(int argc, char** argv) {
   }
 
   try {
+    for (auto& r : runners) {
+      const int rc = r();
+      if (rc >= 0) return rc;
+    }
     if (*devices) return run_devices();
     if (*detail) return run_detail(da);
     if (*example || *demo) {

@@ -1,0 +1,17 @@
+// Subcommands that live outside main.cpp. Each setup function adds its
+// subcommand(s) to the app and returns a runner; main() calls the runner of
+// the subcommand that was given (runner returns an exit code, or -1 when its
+// subcommand was not the one parsed). Runners throw InputError / UsageError /
+// vk::VulkanError like the rest of the CLI; main() maps them to exit codes.
+#pragma once
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace im::cli {
+
+using Runner = std::function<int()>;
+
+Runner setup_db(CLI::App& app);       // db check, db pack
+Runner setup_dataset(CLI::App& app);  // make-dataset
+
+}  // namespace im::cli

@@ -1,0 +1,175 @@
+#include "pack/databases.h"
+
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "core/error.h"
+#include "core/problems.h"
+#include "pack/pack.h"
+
+namespace im {
+namespace fs = std::filesystem;
+
+const char* db_kind_name(DbKind k) { return k == DbKind::kMouth ? "mouth database" : "tongue database"; }
+
+namespace {
+
+constexpr const char* kMouthFormat = "innermouth-mouth-db";
+constexpr const char* kTongueFormat = "innermouth-tongue-db";
+
+DbKind kind_of_pack(PackKind k) { return k == PackKind::kMouthDb ? DbKind::kMouth : DbKind::kTongue; }
+
+std::string mouth_detail(const MouthDb& db) {
+  std::set<std::string> subjects, labels;
+  for (const auto& e : db.entries) {
+    subjects.insert(e.subject);
+    labels.insert(e.label);
+  }
+  return std::to_string(subjects.size()) + " subjects, " + std::to_string(labels.size()) + " labels";
+}
+
+int tongue_images(const TongueDb& t) { return int(t.rgba.size() / (size_t(t.width) * size_t(t.height) * 4)); }
+
+}  // namespace
+
+DbKind detect_db(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) {
+    return kind_of_pack(Pack::open_any(path)->kind());
+  }
+  const std::string text = read_db_manifest(path);  // throws: missing dir or manifest
+  const std::string mp = (path / "manifest.json").string();
+  nlohmann::json m;
+  try {
+    m = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(where(mp, "", "invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what()));
+  }
+  auto f = m.is_object() ? m.find("format") : m.end();
+  if (m.is_object() && f != m.end() && f->is_string()) {
+    if (*f == kMouthFormat) return DbKind::kMouth;
+    if (*f == kTongueFormat) return DbKind::kTongue;
+  }
+  throw InputError(where(mp, "format", std::string("expected \"") + kMouthFormat + "\" or \"" + kTongueFormat + "\"" +
+                                           (m.is_object() && f != m.end() ? ", got " + f->dump() : ", missing")));
+}
+
+DbSummary check_db(const fs::path& path, Problems& p) {
+  DbSummary s;
+  DbKind kind;
+  try {
+    kind = detect_db(path);
+  } catch (const InputError& e) {
+    p.add_line(e.what());
+    return s;
+  }
+  s.kind = kind;
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) {
+    s.packed = true;
+    std::shared_ptr<const Pack> pack;
+    try {
+      pack = Pack::open_any(path);  // verifies header, sizes and both checksums
+    } catch (const InputError& e) {
+      p.add_line(e.what());
+      return s;
+    }
+    const PackHeader& h = pack->header();
+    s.images = int(h.count);
+    s.width = int(h.width);
+    s.height = int(h.height);
+    const std::string label = path.string() + ": manifest";
+    if (kind == DbKind::kMouth) {
+      MouthDb db = parse_mouth_manifest(pack->manifest(), label, p);
+      if (size_t(db.count()) != h.count || db.width != int(h.width) || db.height != int(h.height))
+        p.add(path.string(), "header", "the stored manifest and the image data disagree on count or size");
+      s.detail = mouth_detail(db);
+    } else {
+      TongueDb t = parse_tongue_manifest(pack->manifest(), fs::path(label), p);
+      size_t frames = 0;
+      for (const auto& set : t.sets) frames += set.in.size() + set.peak.size() + set.out.size();
+      if (frames != h.count || t.width != int(h.width) || t.height != int(h.height))
+        p.add(path.string(), "header", "the stored manifest and the image data disagree on count or size");
+      s.detail = std::to_string(t.sets.size()) + " combinations";
+    }
+    return s;
+  }
+  if (kind == DbKind::kMouth) {
+    check_mouth_db(path, p);
+    if (p.empty()) {
+      Problems none;
+      MouthDb db = parse_mouth_manifest(read_db_manifest(path), (path / "manifest.json").string(), none);
+      s.images = db.count();
+      s.width = db.width;
+      s.height = db.height;
+      s.detail = mouth_detail(db);
+    }
+  } else {
+    check_tongue_db(path, p);
+    if (p.empty()) {
+      Problems none;
+      TongueDb t = parse_tongue_manifest(read_db_manifest(path), path / "manifest.json", none);
+      size_t frames = 0;
+      for (const auto& set : t.sets) frames += set.in.size() + set.peak.size() + set.out.size();
+      s.images = int(frames);
+      s.width = t.width;
+      s.height = t.height;
+      s.detail = std::to_string(t.sets.size()) + " combinations";
+    }
+  }
+  return s;
+}
+
+DbSummary pack_db(const fs::path& dir, const fs::path& out) {
+  std::error_code ec;
+  if (fs::is_regular_file(dir, ec))
+    throw InputError(where(dir.string(), "", "is already a pack (expected a database directory to pack)"));
+  const DbKind kind = detect_db(dir);
+  const std::string manifest = read_db_manifest(dir);
+  DbSummary s;
+  s.kind = kind;
+  if (kind == DbKind::kMouth) {
+    MouthDb db = load_mouth_db(dir);
+    write_pack(out, PackKind::kMouthDb, manifest, db.width, db.height, db.count(), db.data());
+    s.images = db.count();
+    s.width = db.width;
+    s.height = db.height;
+    s.detail = mouth_detail(db);
+  } else {
+    TongueDb t = load_tongue_db(dir);
+    s.images = tongue_images(t);
+    write_pack(out, PackKind::kTongueDb, manifest, t.width, t.height, s.images, t.rgba.data());
+    s.width = t.width;
+    s.height = t.height;
+    s.detail = std::to_string(t.sets.size()) + " combinations";
+  }
+  s.packed = true;
+  return s;
+}
+
+TongueDb load_tongue_db_pack(const fs::path& path) {
+  auto pack = Pack::open(path, PackKind::kTongueDb);
+  Problems p(Problems::Mode::kThrowFirst);
+  TongueDb t = parse_tongue_manifest(pack->manifest(), fs::path(path.string() + ": manifest"), p);
+  const PackHeader& h = pack->header();
+  size_t frames = 0;
+  for (const auto& set : t.sets) frames += set.in.size() + set.peak.size() + set.out.size();
+  if (frames != h.count || t.width != int(h.width) || t.height != int(h.height))
+    throw InputError(where(path.string(), "header",
+                           "the stored manifest lists " + std::to_string(frames) + " images of " +
+                               std::to_string(t.width) + "x" + std::to_string(t.height) + ", the data holds " +
+                               std::to_string(h.count) + " of " + std::to_string(h.width) + "x" +
+                               std::to_string(h.height)));
+  t.dir = path;
+  t.rgba.assign(pack->data(), pack->data() + h.data_bytes);
+  return t;
+}
+
+TongueDb load_tongue_db_any(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) return load_tongue_db_pack(path);
+  return load_tongue_db(path);
+}
+
+}  // namespace im
