@@ -1,0 +1,785 @@
+#include "formats/animation.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+#include <tiny_gltf.h>
+
+#include "core/error.h"
+
+namespace im {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr uintmax_t kMaxFileBytes = uintmax_t(1) << 30;  // tinygltf takes 32-bit lengths
+
+std::string one_line(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ';';
+  return s;
+}
+
+// --- Image guard: header sizes first, then OpenCV decodes to RGBA8. ----------
+
+struct ImageGuard {
+  std::string file;
+  std::string error;  // first refusal, already formatted "FIELD: message"
+};
+
+uint32_t be32(const unsigned char* p) { return (uint32_t(p[0]) << 24) | (uint32_t(p[1]) << 16) | (uint32_t(p[2]) << 8) | p[3]; }
+
+// Width and height from a PNG or JPEG header; false when neither.
+bool header_size(const unsigned char* b, int n, int64_t& w, int64_t& h, std::string& kind) {
+  static const unsigned char png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (n >= 24 && std::memcmp(b, png, 8) == 0 && std::memcmp(b + 12, "IHDR", 4) == 0) {
+    w = be32(b + 16);
+    h = be32(b + 20);
+    kind = "PNG";
+    return true;
+  }
+  if (n >= 4 && b[0] == 0xFF && b[1] == 0xD8) {
+    kind = "JPEG";
+    int i = 2;
+    while (i + 9 < n) {
+      if (b[i] != 0xFF) return false;
+      const unsigned char m = b[i + 1];
+      if (m == 0xFF) { ++i; continue; }
+      if (m == 0xD8 || m == 0x01 || (m >= 0xD0 && m <= 0xD7)) { i += 2; continue; }
+      const int len = (b[i + 2] << 8) | b[i + 3];
+      if (m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC) {
+        h = (b[i + 5] << 8) | b[i + 6];
+        w = (b[i + 7] << 8) | b[i + 8];
+        return true;
+      }
+      if (len < 2) return false;
+      i += 2 + len;
+    }
+    return false;
+  }
+  return false;
+}
+
+bool load_image_guarded(tinygltf::Image* image, const int idx, std::string* err, std::string*, int, int,
+                        const unsigned char* bytes, int size, void* user) {
+  auto* g = static_cast<ImageGuard*>(user);
+  const std::string field = "images[" + std::to_string(idx) + "]";
+  auto refuse = [&](const std::string& msg) {
+    if (g->error.empty()) g->error = where(g->file, field, msg);
+    if (err) *err += msg + "\n";
+    return false;
+  };
+  int64_t w = 0, h = 0;
+  std::string kind;
+  if (!bytes || size <= 0 || !header_size(bytes, size, w, h, kind))
+    return refuse("expected a PNG or JPEG image");
+  if (w <= 0 || h <= 0 || w > kMaxImageSide || h > kMaxImageSide || w * h > kMaxImagePixels)
+    return refuse(kind + " declares " + std::to_string(w) + "x" + std::to_string(h) + " pixels; at most " +
+                  std::to_string(kMaxImageSide) + " a side and " + std::to_string(kMaxImagePixels) +
+                  " pixels are accepted");
+  cv::Mat m;
+  try {
+    m = cv::imdecode(cv::Mat(1, size, CV_8U, const_cast<unsigned char*>(bytes)), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception&) {
+    m.release();
+  }
+  if (m.empty()) return refuse("cannot decode the " + kind + " image (corrupt)");
+  if (m.cols != w || m.rows != h) return refuse("decoded size differs from the " + kind + " header");
+  if (m.depth() != CV_8U) {
+    cv::Mat t;
+    m.convertTo(t, CV_8U, m.depth() == CV_16U ? 1.0 / 257.0 : 1.0);
+    m = t;
+  }
+  cv::Mat rgba;
+  switch (m.channels()) {
+    case 1: cv::cvtColor(m, rgba, cv::COLOR_GRAY2RGBA); break;
+    case 3: cv::cvtColor(m, rgba, cv::COLOR_BGR2RGBA); break;
+    case 4: cv::cvtColor(m, rgba, cv::COLOR_BGRA2RGBA); break;
+    default: return refuse("expected 1, 3 or 4 channels");
+  }
+  image->width = rgba.cols;
+  image->height = rgba.rows;
+  image->component = 4;
+  image->bits = 8;
+  image->pixel_type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE;
+  image->image.resize(size_t(rgba.cols) * rgba.rows * 4);
+  for (int y = 0; y < rgba.rows; ++y)
+    std::memcpy(image->image.data() + size_t(y) * rgba.cols * 4, rgba.ptr<uint8_t>(y), size_t(rgba.cols) * 4);
+  return true;
+}
+
+// --- Accessors -----------------------------------------------------------------
+
+struct Reader {
+  const tinygltf::Model& m;
+  std::string file;
+
+  [[noreturn]] void fail(const std::string& field, const std::string& msg) const {
+    throw InputError(where(file, field, msg));
+  }
+
+  static double component(const unsigned char* p, int type, bool normalized) {
+    switch (type) {
+      case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p, 4); return f; }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? p[0] / 255.0 : p[0];
+      case TINYGLTF_COMPONENT_TYPE_BYTE: {
+        const int8_t v = int8_t(p[0]);
+        return normalized ? std::max(v / 127.0, -1.0) : v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+        uint16_t v; std::memcpy(&v, p, 2);
+        return normalized ? v / 65535.0 : v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_SHORT: {
+        int16_t v; std::memcpy(&v, p, 2);
+        return normalized ? std::max(v / 32767.0, -1.0) : v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { uint32_t v; std::memcpy(&v, p, 4); return v; }
+      default: return 0;
+    }
+  }
+
+  // Bytes of bufferView `bv` from `offset`, `count` elements of `elem` bytes at `stride`.
+  const unsigned char* span(int bv, size_t offset, size_t count, size_t elem, size_t stride,
+                            const std::string& field) const {
+    if (bv < 0 || size_t(bv) >= m.bufferViews.size()) fail(field, "bufferView index out of range");
+    const tinygltf::BufferView& v = m.bufferViews[bv];
+    if (v.buffer < 0 || size_t(v.buffer) >= m.buffers.size()) fail(field, "buffer index out of range");
+    const tinygltf::Buffer& b = m.buffers[v.buffer];
+    if (v.byteOffset > b.data.size() || v.byteLength > b.data.size() - v.byteOffset)
+      fail(field, "bufferView exceeds its buffer");
+    const size_t need = count == 0 ? 0 : offset + stride * (count - 1) + elem;
+    if (need > v.byteLength || offset > v.byteLength) fail(field, "accessor exceeds its bufferView");
+    return b.data.data() + v.byteOffset + offset;
+  }
+
+  // Accessor `ai` as doubles, `comps` a value; normalised integers scaled.
+  std::vector<double> values(int ai, const std::string& field, int& comps) const {
+    if (ai < 0 || size_t(ai) >= m.accessors.size()) fail(field, "accessor index out of range");
+    const tinygltf::Accessor& a = m.accessors[ai];
+    const std::string af = "accessors[" + std::to_string(ai) + "]";
+    comps = tinygltf::GetNumComponentsInType(uint32_t(a.type));
+    const int csize = tinygltf::GetComponentSizeInBytes(uint32_t(a.componentType));
+    if (comps <= 0 || csize <= 0) fail(af, "unknown accessor type or componentType");
+    // A bound on what an accessor may make us allocate (256 MB of doubles);
+    // data in a bufferView is bounded by the file anyway, checked below first.
+    if (a.count * size_t(comps) > (size_t(1) << 25)) fail(af, "count too large");
+    const size_t elem = size_t(comps) * csize;
+    const unsigned char* p = nullptr;
+    size_t stride = elem;
+    if (a.bufferView >= 0) {
+      if (size_t(a.bufferView) >= m.bufferViews.size()) fail(af, "bufferView index out of range");
+      const tinygltf::BufferView& v = m.bufferViews[a.bufferView];
+      stride = v.byteStride ? v.byteStride : elem;
+      if (stride < elem) fail(af, "byteStride smaller than the element");
+      p = span(a.bufferView, a.byteOffset, a.count, elem, stride, af);
+    }
+    std::vector<double> out(a.count * comps, 0.0);
+    if (p) {
+      for (size_t i = 0; i < a.count; ++i)
+        for (int c = 0; c < comps; ++c)
+          out[i * comps + c] = component(p + i * stride + size_t(c) * csize, a.componentType, a.normalized);
+    }
+    if (a.sparse.isSparse) {
+      const size_t n = size_t(std::max(0, a.sparse.count));
+      const int isz = tinygltf::GetComponentSizeInBytes(uint32_t(a.sparse.indices.componentType));
+      if (isz <= 0) fail(af + ".sparse.indices", "unknown componentType");
+      const unsigned char* ip = span(a.sparse.indices.bufferView, size_t(std::max(0, a.sparse.indices.byteOffset)),
+                                     n, isz, isz, af + ".sparse.indices");
+      const unsigned char* vp = span(a.sparse.values.bufferView, size_t(std::max(0, a.sparse.values.byteOffset)),
+                                     n, elem, elem, af + ".sparse.values");
+      for (size_t k = 0; k < n; ++k) {
+        const double di = component(ip + k * isz, a.sparse.indices.componentType, false);
+        if (di < 0 || di >= double(a.count)) fail(af + ".sparse.indices", "index out of range");
+        for (int c = 0; c < comps; ++c)
+          out[size_t(di) * comps + c] = component(vp + k * elem + size_t(c) * csize, a.componentType, a.normalized);
+      }
+    }
+    for (size_t i = 0; i < out.size(); ++i)
+      if (!std::isfinite(out[i])) fail(af, "non-finite value at element " + std::to_string(i / comps));
+    return out;
+  }
+
+  std::vector<double> values(int ai, const std::string& field, int want_comps, const char* what) const {
+    int comps = 0;
+    std::vector<double> v = values(ai, field, comps);
+    if (comps != want_comps) fail(field, std::string("expected ") + what);
+    return v;
+  }
+
+  std::vector<glm::vec3> vec3s(int ai, const std::string& field) const {
+    const std::vector<double> v = values(ai, field, 3, "a VEC3 accessor");
+    std::vector<glm::vec3> out(v.size() / 3);
+    for (size_t i = 0; i < out.size(); ++i) out[i] = glm::vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+    return out;
+  }
+};
+
+// --- Landmarks -----------------------------------------------------------------
+
+LandmarkIndices parse_landmarks(const json& o, const std::string& file, const std::string& prefix, size_t meshes,
+                                const std::function<size_t(int)>& vertices_of) {
+  struct Fail {
+    const std::string& file;
+    const std::string& prefix;
+    [[noreturn]] void operator()(const std::string& key, const std::string& msg) const {
+      std::string f = prefix + key;
+      if (!f.empty() && f.back() == '.') f.pop_back();
+      throw InputError(where(file, f, msg));
+    }
+  } fail{file, prefix};
+  if (!o.is_object()) fail("", "expected a JSON object");
+  static const std::set<std::string> known = {"format", "version", "mesh", "ans", "chin", "eye_left", "eye_right", "inner_lip"};
+  for (auto it = o.begin(); it != o.end(); ++it)
+    if (!known.count(it.key()))
+      fail(it.key(), "unknown key (expected format, version, mesh, ans, chin, eye_left, eye_right, inner_lip)");
+  for (const std::string& k : known)
+    if (!o.contains(k)) fail(k, "missing key");
+  if (!o["format"].is_string() || o["format"].get<std::string>() != "innermouth-landmarks")
+    fail("format", "expected \"innermouth-landmarks\"");
+  if (!o["version"].is_number_integer() || o["version"].get<int64_t>() != 1) fail("version", "expected 1");
+  LandmarkIndices lm;
+  if (!o["mesh"].is_number_integer() || o["mesh"].get<int64_t>() < 0 || o["mesh"].get<int64_t>() >= int64_t(meshes))
+    fail("mesh", "expected a mesh index in [0, " + std::to_string(meshes) + ")");
+  lm.mesh = int(o["mesh"].get<int64_t>());
+  const size_t nv = vertices_of(lm.mesh);
+  auto index = [&](const json& v, const std::string& key) -> uint32_t {
+    if (!v.is_number_integer()) fail(key, "expected an integer vertex index");
+    const int64_t i = v.get<int64_t>();
+    if (i < 0 || i >= int64_t(nv))
+      fail(key, "vertex index " + std::to_string(i) + " out of range [0, " + std::to_string(nv) + ")");
+    return uint32_t(i);
+  };
+  lm.ans = index(o["ans"], "ans");
+  lm.chin = index(o["chin"], "chin");
+  lm.eye_left = index(o["eye_left"], "eye_left");
+  lm.eye_right = index(o["eye_right"], "eye_right");
+  const json& il = o["inner_lip"];
+  if (!il.is_array()) fail("inner_lip", "expected an array of vertex indices");
+  if (il.size() < 8) fail("inner_lip", "expected at least 8 vertices, got " + std::to_string(il.size()));
+  std::set<uint32_t> seen;
+  for (size_t k = 0; k < il.size(); ++k) {
+    const uint32_t i = index(il[k], "inner_lip[" + std::to_string(k) + "]");
+    if (!seen.insert(i).second)
+      fail("inner_lip[" + std::to_string(k) + "]", "vertex " + std::to_string(i) + " repeated (the loop must not repeat vertices)");
+    lm.inner_lip.push_back(i);
+  }
+  return lm;
+}
+
+// The JSON part of a .glb or .gltf, parsed independently of tinygltf so the
+// extras keep their exact JSON types (tinygltf narrows integers to int).
+json json_part(const std::vector<unsigned char>& bytes, const std::string& file, bool& is_glb) {
+  is_glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
+  std::string text;
+  if (is_glb) {
+    auto u32 = [&](size_t o) {
+      uint32_t v;
+      std::memcpy(&v, bytes.data() + o, 4);
+      return v;
+    };
+    if (bytes.size() < 20) throw InputError(where(file, "", "truncated GLB header"));
+    if (u32(4) != 2) throw InputError(where(file, "version", "expected GLB version 2"));
+    if (u32(8) > bytes.size()) throw InputError(where(file, "length", "GLB is truncated (header says " + std::to_string(u32(8)) + " bytes)"));
+    const uint32_t len = u32(12);
+    if (u32(16) != 0x4E4F534Au || size_t(len) + 20 > bytes.size())
+      throw InputError(where(file, "", "corrupt GLB: first chunk is not a complete JSON chunk"));
+    text.assign(reinterpret_cast<const char*>(bytes.data()) + 20, len);
+  } else {
+    size_t i = 0;
+    while (i < bytes.size() && std::isspace(bytes[i])) ++i;
+    if (i == bytes.size() || bytes[i] != '{')
+      throw InputError(where(file, "", "not a glTF file (expected a GLB or a glTF JSON document)"));
+    text.assign(bytes.begin(), bytes.end());
+  }
+  json j = json::parse(text, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) throw InputError(where(file, "", "corrupt glTF: the JSON does not parse"));
+  if (!j.contains("asset") || !j["asset"].is_object() || !j["asset"].contains("version") ||
+      !j["asset"]["version"].is_string() || j["asset"]["version"].get<std::string>().rfind("2.", 0) != 0)
+    throw InputError(where(file, "asset.version", "expected glTF version \"2.0\""));
+  return j;
+}
+
+// Every bufferView within its buffer's declared byteLength, so nothing
+// (tinygltf's image loading included) reads past a buffer.
+void check_views(const json& j, const std::string& file) {
+  if (!j.contains("bufferViews")) return;
+  const json& bvs = j["bufferViews"];
+  const json bufs = j.contains("buffers") ? j["buffers"] : json::array();
+  if (!bvs.is_array() || !bufs.is_array()) throw InputError(where(file, "bufferViews", "expected arrays of objects"));
+  for (size_t i = 0; i < bvs.size(); ++i) {
+    const std::string f = "bufferViews[" + std::to_string(i) + "]";
+    const json& v = bvs[i];
+    if (!v.is_object() || !v.contains("buffer") || !v["buffer"].is_number_unsigned() || !v.contains("byteLength") ||
+        !v["byteLength"].is_number_unsigned())
+      throw InputError(where(file, f, "expected buffer and byteLength (non-negative integers)"));
+    const uint64_t b = v["buffer"].get<uint64_t>(), len = v["byteLength"].get<uint64_t>();
+    const uint64_t off = v.contains("byteOffset") && v["byteOffset"].is_number_unsigned() ? v["byteOffset"].get<uint64_t>() : 0;
+    if (b >= bufs.size() || !bufs[b].is_object() || !bufs[b].contains("byteLength") || !bufs[b]["byteLength"].is_number_unsigned())
+      throw InputError(where(file, f + ".buffer", "buffer index out of range or buffer without byteLength"));
+    const uint64_t blen = bufs[b]["byteLength"].get<uint64_t>();
+    if (off > blen || len > blen - off) throw InputError(where(file, f, "byteOffset + byteLength exceeds the buffer"));
+  }
+}
+
+glm::quat to_quat(const glm::vec4& v) { return glm::quat(v.w, v.x, v.y, v.z); }
+
+}  // namespace
+
+// --- Evaluation ---------------------------------------------------------------
+
+std::vector<Animation::Node> Animation::local_pose(int frame) const {
+  std::vector<Node> pose = nodes_;
+  frame = std::clamp(frame, 0, std::max(0, frames_ - 1));
+  const float t = float(frame) / kAnimationFps;
+  for (const Channel& ch : channels_) {
+    const size_t n = ch.in.size();
+    if (n == 0) continue;
+    const int C = ch.comps;
+    const int stride = ch.interp == 2 ? 3 * C : C;
+    const int voff = ch.interp == 2 ? C : 0;  // CUBICSPLINE: in-tangent, value, out-tangent
+    std::vector<float> v(C);
+    auto value_at = [&](size_t k, int c) { return ch.out[k * stride + voff + c]; };
+    if (t <= ch.in.front() || n == 1) {
+      for (int c = 0; c < C; ++c) v[c] = value_at(0, c);
+    } else if (t >= ch.in.back()) {
+      for (int c = 0; c < C; ++c) v[c] = value_at(n - 1, c);
+    } else {
+      const size_t k = size_t(std::upper_bound(ch.in.begin(), ch.in.end(), t) - ch.in.begin()) - 1;
+      const float t0 = ch.in[k], t1 = ch.in[k + 1], dt = t1 - t0;
+      const float s = dt > 0 ? (t - t0) / dt : 0.0f;
+      if (ch.interp == 1) {
+        for (int c = 0; c < C; ++c) v[c] = value_at(k, c);
+      } else if (ch.interp == 2) {
+        const float s2 = s * s, s3 = s2 * s;
+        for (int c = 0; c < C; ++c) {
+          const float p0 = value_at(k, c), p1 = value_at(k + 1, c);
+          const float m0 = ch.out[k * stride + 2 * C + c] * dt, m1 = ch.out[(k + 1) * stride + c] * dt;
+          v[c] = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * m0 + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * m1;
+        }
+      } else if (ch.path == 1) {
+        const glm::quat a = to_quat({value_at(k, 0), value_at(k, 1), value_at(k, 2), value_at(k, 3)});
+        const glm::quat b = to_quat({value_at(k + 1, 0), value_at(k + 1, 1), value_at(k + 1, 2), value_at(k + 1, 3)});
+        const glm::quat q = glm::slerp(a, b, s);  // glm takes the short way
+        v = {q.x, q.y, q.z, q.w};
+      } else {
+        for (int c = 0; c < C; ++c) v[c] = value_at(k, c) + (value_at(k + 1, c) - value_at(k, c)) * s;
+      }
+    }
+    Node& nd = pose[ch.node];
+    switch (ch.path) {
+      case 0: nd.t = glm::vec3(v[0], v[1], v[2]); break;
+      case 1: {
+        glm::vec4 q(v[0], v[1], v[2], v[3]);
+        const float len = glm::length(q);
+        nd.r = len > 0 ? q / len : glm::vec4(0, 0, 0, 1);
+        break;
+      }
+      case 2: nd.s = glm::vec3(v[0], v[1], v[2]); break;
+      default: nd.weights = v; break;
+    }
+  }
+  return pose;
+}
+
+glm::mat4 Animation::world_of(const std::vector<Node>& pose, int node) const {
+  glm::mat4 m(1.0f);
+  for (int n = node; n >= 0; n = pose[n].parent) {
+    const Node& nd = pose[n];
+    glm::mat4 local;
+    if (nd.has_matrix) local = nd.matrix;
+    else
+      local = glm::translate(glm::mat4(1.0f), nd.t) * glm::mat4_cast(to_quat(nd.r)) * glm::scale(glm::mat4(1.0f), nd.s);
+    m = local * m;
+  }
+  return m;
+}
+
+glm::mat4 Animation::node_world(int node, int frame) const {
+  if (node < 0 || size_t(node) >= nodes_.size()) return glm::mat4(1.0f);
+  return world_of(local_pose(frame), node);
+}
+
+std::vector<float> Animation::morph_weights(int frame) const {
+  std::vector<float> w = local_pose(frame)[mesh_node_].weights;
+  w.resize(targets_.size(), 0.0f);
+  return w;
+}
+
+std::vector<glm::mat4> Animation::joint_matrices(int frame) const {
+  const std::vector<Node> pose = local_pose(frame);
+  std::vector<glm::mat4> out;
+  if (skinned_) {
+    for (size_t k = 0; k < skin_joints_.size(); ++k) out.push_back(world_of(pose, skin_joints_[k]) * ibm_[k]);
+  } else {
+    out.push_back(world_of(pose, mesh_node_));
+  }
+  return out;
+}
+
+glm::vec3 Animation::vertex(uint32_t i, const std::vector<float>& w, const std::vector<glm::mat4>& m) const {
+  glm::vec3 p = base_[i];
+  for (size_t k = 0; k < targets_.size(); ++k)
+    if (w[k] != 0.0f) p += w[k] * targets_[k][i];
+  const glm::vec4 h(p, 1.0f);
+  if (!skinned_) return glm::vec3(m[0] * h);
+  glm::vec4 acc(0.0f);
+  for (int c = 0; c < 4; ++c)
+    if (weights_[i][c] != 0.0f) acc += weights_[i][c] * (m[joints_[i][c]] * h);
+  return glm::vec3(acc);
+}
+
+std::vector<glm::vec3> Animation::positions(int frame) const {
+  const std::vector<float> w = morph_weights(frame);
+  const std::vector<glm::mat4> m = joint_matrices(frame);
+  std::vector<glm::vec3> out(base_.size());
+  for (size_t i = 0; i < base_.size(); ++i) out[i] = vertex(uint32_t(i), w, m);
+  return out;
+}
+
+Landmarks Animation::landmarks(int frame) const {
+  const std::vector<float> w = morph_weights(frame);
+  const std::vector<glm::mat4> m = joint_matrices(frame);
+  Landmarks l;
+  l.ans = vertex(lm_.ans, w, m);
+  l.chin = vertex(lm_.chin, w, m);
+  l.eye_left = vertex(lm_.eye_left, w, m);
+  l.eye_right = vertex(lm_.eye_right, w, m);
+  for (uint32_t i : lm_.inner_lip) l.inner_lip.push_back(vertex(i, w, m));
+  return l;
+}
+
+float Animation::mouth_open_area(int frame) const {
+  const Landmarks l = landmarks(frame);
+  const glm::dvec3 X = glm::normalize(glm::dvec3(l.eye_left - l.eye_right));
+  glm::dvec3 Y = glm::dvec3((l.eye_left + l.eye_right) * 0.5f - l.chin);
+  Y = glm::normalize(Y - glm::dot(Y, X) * X);
+  double a = 0;
+  const size_t n = l.inner_lip.size();
+  for (size_t k = 0; k < n; ++k) {
+    const glm::dvec3 p(l.inner_lip[k]), q(l.inner_lip[(k + 1) % n]);
+    a += glm::dot(p, X) * glm::dot(q, Y) - glm::dot(q, X) * glm::dot(p, Y);
+  }
+  return float(std::abs(a) * 0.5);
+}
+
+float Animation::head_yaw_deg(int frame) const {
+  const Landmarks l = landmarks(frame);
+  const glm::vec3 e = l.eye_left - l.eye_right;
+  return float(std::atan2(-double(e.z), double(e.x)) * 180.0 / 3.14159265358979323846);
+}
+
+// --- Loading ------------------------------------------------------------------
+
+Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
+  const std::string file = path.string();
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw InputError(where(file, "", "no such file"));
+  const uintmax_t size = fs::file_size(path, ec);
+  if (ec) throw InputError(where(file, "", "cannot read the file"));
+  if (size > kMaxFileBytes) throw InputError(where(file, "", "file larger than 1 GiB"));
+  std::vector<unsigned char> bytes(size);
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size)))
+      throw InputError(where(file, "", "cannot read the file"));
+  }
+  bool is_glb = false;
+  const json doc = json_part(bytes, file, is_glb);
+  check_views(doc, file);
+
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  ImageGuard guard{file, ""};
+  loader.SetImageLoader(&load_image_guarded, &guard);
+  std::string err, warn;
+  const std::string base_dir = path.parent_path().empty() ? "." : path.parent_path().string();
+  const bool ok = is_glb ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base_dir)
+                         : loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
+                                                      unsigned(bytes.size()), base_dir);
+  if (!guard.error.empty()) throw InputError(guard.error);
+  if (!ok) throw InputError(where(file, "", "corrupt glTF: " + one_line(err.empty() ? "tinygltf failed" : err)));
+  bytes.clear();
+  bytes.shrink_to_fit();
+
+  Animation A;
+  A.source_ = file;
+  Reader rd{model, file};
+  if (model.meshes.empty()) rd.fail("meshes", "no mesh (expected a face mesh)");
+
+  // Vertex counts of a mesh (all primitives), for the landmark range checks.
+  auto vertices_of = [&](int mi) -> size_t {
+    size_t n = 0;
+    const tinygltf::Mesh& mesh = model.meshes[mi];
+    for (size_t p = 0; p < mesh.primitives.size(); ++p) {
+      auto it = mesh.primitives[p].attributes.find("POSITION");
+      const std::string f = "meshes[" + std::to_string(mi) + "].primitives[" + std::to_string(p) + "].attributes.POSITION";
+      if (it == mesh.primitives[p].attributes.end()) rd.fail(f, "missing (expected vertex positions)");
+      if (it->second < 0 || size_t(it->second) >= model.accessors.size()) rd.fail(f, "accessor index out of range");
+      n += model.accessors[it->second].count;
+    }
+    if (mesh.primitives.empty()) rd.fail("meshes[" + std::to_string(mi) + "].primitives", "expected at least one primitive");
+    return n;
+  };
+
+  // Landmarks: the sidecar, else the extras of a mesh or a node.
+  if (!landmarks_json.empty()) {
+    const std::string lf = landmarks_json.string();
+    if (!fs::is_regular_file(landmarks_json, ec)) throw InputError(where(lf, "", "no such file"));
+    std::ifstream in(landmarks_json);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const json j = json::parse(text, nullptr, false);
+    if (j.is_discarded()) throw InputError(where(lf, "", "not valid JSON"));
+    A.lm_ = parse_landmarks(j, lf, "", model.meshes.size(), vertices_of);
+  } else {
+    bool found = false;
+    for (const char* kind : {"meshes", "nodes"}) {
+      if (found || !doc.contains(kind) || !doc[kind].is_array()) continue;
+      for (size_t i = 0; i < doc[kind].size() && !found; ++i) {
+        const json& o = doc[kind][i];
+        if (o.is_object() && o.contains("extras") && o["extras"].is_object() && o["extras"].contains("innermouth_landmarks")) {
+          const std::string prefix = std::string(kind) + "[" + std::to_string(i) + "].extras.innermouth_landmarks.";
+          A.lm_ = parse_landmarks(o["extras"]["innermouth_landmarks"], file, prefix, model.meshes.size(), vertices_of);
+          found = true;
+        }
+      }
+    }
+    if (!found)
+      throw InputError(where(file, "extras.innermouth_landmarks",
+                             "no landmarks (expected a sidecar landmarks JSON or innermouth_landmarks in the extras of a mesh or node)"));
+  }
+
+  // The mesh: every primitive a triangle list; morph targets and skin data.
+  const int mi = A.lm_.mesh;
+  const tinygltf::Mesh& mesh = model.meshes[mi];
+  const std::string mf = "meshes[" + std::to_string(mi) + "]";
+  size_t ntargets = mesh.primitives[0].targets.size();
+  A.targets_.assign(ntargets, {});
+  int texcoord = 0;
+  {
+    const int mat = mesh.primitives[0].material;
+    if (mat >= 0 && size_t(mat) < model.materials.size()) {
+      const auto& pbr = model.materials[mat].pbrMetallicRoughness;
+      if (pbr.baseColorFactor.size() == 4)
+        A.base_color_factor_ = glm::vec4(pbr.baseColorFactor[0], pbr.baseColorFactor[1], pbr.baseColorFactor[2], pbr.baseColorFactor[3]);
+      texcoord = std::max(0, pbr.baseColorTexture.texCoord);
+      const int ti = pbr.baseColorTexture.index;
+      if (ti >= 0) {
+        if (size_t(ti) >= model.textures.size()) rd.fail("materials[" + std::to_string(mat) + "].pbrMetallicRoughness.baseColorTexture", "texture index out of range");
+        const int si = model.textures[ti].source;
+        if (si >= 0 && size_t(si) < model.images.size()) {
+          const tinygltf::Image& im = model.images[si];
+          if (im.component == 4 && im.bits == 8 && im.width > 0 && im.height > 0 &&
+              im.image.size() == size_t(im.width) * im.height * 4) {
+            A.texture_ = Rgba8Image(im.width, im.height);
+            std::memcpy(A.texture_.px.data(), im.image.data(), im.image.size());
+          } else {
+            rd.fail("images[" + std::to_string(si) + "]", "image could not be loaded (expected an embedded or reachable PNG/JPEG)");
+          }
+        }
+      }
+    }
+  }
+  // The node that shows the mesh (first in index order).
+  for (size_t n = 0; n < model.nodes.size(); ++n)
+    if (model.nodes[n].mesh == mi) { A.mesh_node_ = int(n); break; }
+  if (A.mesh_node_ < 0) rd.fail(mf, "no node instantiates the landmarks' mesh");
+  const int skin = model.nodes[A.mesh_node_].skin;
+  A.skinned_ = skin >= 0;
+  if (A.skinned_ && size_t(skin) >= model.skins.size()) rd.fail("nodes[" + std::to_string(A.mesh_node_) + "].skin", "skin index out of range");
+
+  for (size_t p = 0; p < mesh.primitives.size(); ++p) {
+    const tinygltf::Primitive& pr = mesh.primitives[p];
+    const std::string pf = mf + ".primitives[" + std::to_string(p) + "]";
+    if (pr.mode != TINYGLTF_MODE_TRIANGLES && pr.mode != -1) rd.fail(pf + ".mode", "expected 4 (TRIANGLES)");
+    const uint32_t first = uint32_t(A.base_.size());
+    const std::vector<glm::vec3> pos = rd.vec3s(pr.attributes.at("POSITION"), pf + ".attributes.POSITION");
+    A.base_.insert(A.base_.end(), pos.begin(), pos.end());
+    const size_t n = pos.size();
+    // UVs of the base colour texture.
+    const auto uvit = pr.attributes.find("TEXCOORD_" + std::to_string(texcoord));
+    if (uvit != pr.attributes.end()) {
+      const std::vector<double> uv = rd.values(uvit->second, pf + ".attributes.TEXCOORD_" + std::to_string(texcoord), 2, "a VEC2 accessor");
+      if (uv.size() != 2 * n) rd.fail(pf + ".attributes.TEXCOORD_" + std::to_string(texcoord), "count differs from POSITION");
+      for (size_t i = 0; i < n; ++i) A.uvs_.push_back(glm::vec2(uv[2 * i], uv[2 * i + 1]));
+    } else {
+      A.uvs_.resize(A.base_.size(), glm::vec2(0));
+    }
+    // Triangles.
+    if (pr.indices >= 0) {
+      const std::vector<double> ix = rd.values(pr.indices, pf + ".indices", 1, "a SCALAR accessor");
+      if (ix.size() % 3) rd.fail(pf + ".indices", "count not a multiple of 3");
+      for (double d : ix) {
+        if (d < 0 || d >= double(n)) rd.fail(pf + ".indices", "vertex index out of range");
+        A.tris_.push_back(first + uint32_t(d));
+      }
+    } else {
+      if (n % 3) rd.fail(pf, "non-indexed vertex count not a multiple of 3");
+      for (size_t i = 0; i < n; ++i) A.tris_.push_back(first + uint32_t(i));
+    }
+    // Morph targets (POSITION only; a target without it displaces nothing).
+    if (pr.targets.size() != ntargets) rd.fail(pf + ".targets", "every primitive must have the same number of targets");
+    for (size_t t = 0; t < ntargets; ++t) {
+      const auto it = pr.targets[t].find("POSITION");
+      if (it == pr.targets[t].end()) {
+        A.targets_[t].resize(A.base_.size(), glm::vec3(0));
+        continue;
+      }
+      const std::vector<glm::vec3> d = rd.vec3s(it->second, pf + ".targets[" + std::to_string(t) + "].POSITION");
+      if (d.size() != n) rd.fail(pf + ".targets[" + std::to_string(t) + "].POSITION", "count differs from POSITION");
+      A.targets_[t].insert(A.targets_[t].end(), d.begin(), d.end());
+    }
+    // Skin attributes.
+    if (A.skinned_) {
+      const auto ji = pr.attributes.find("JOINTS_0"), wi = pr.attributes.find("WEIGHTS_0");
+      if (ji == pr.attributes.end() || wi == pr.attributes.end())
+        rd.fail(pf + ".attributes", "skinned mesh without JOINTS_0 and WEIGHTS_0");
+      const std::vector<double> j = rd.values(ji->second, pf + ".attributes.JOINTS_0", 4, "a VEC4 accessor");
+      const std::vector<double> w = rd.values(wi->second, pf + ".attributes.WEIGHTS_0", 4, "a VEC4 accessor");
+      if (j.size() != 4 * n || w.size() != 4 * n) rd.fail(pf + ".attributes", "JOINTS_0/WEIGHTS_0 count differs from POSITION");
+      const size_t nj = model.skins[skin].joints.size();
+      for (size_t i = 0; i < n; ++i) {
+        glm::uvec4 jj;
+        glm::vec4 ww;
+        for (int c = 0; c < 4; ++c) {
+          ww[c] = float(w[4 * i + c]);
+          jj[c] = uint32_t(j[4 * i + c]);
+          if (ww[c] != 0 && jj[c] >= nj) rd.fail(pf + ".attributes.JOINTS_0", "joint index out of range of the skin");
+          if (ww[c] == 0) jj[c] = 0;
+        }
+        A.joints_.push_back(jj);
+        A.weights_.push_back(ww);
+      }
+    }
+  }
+  if (A.tris_.empty()) rd.fail(mf, "no triangles");
+  // Target names, if the exporter wrote them.
+  if (doc.contains("meshes") && doc["meshes"].is_array() && doc["meshes"].size() > size_t(mi)) {
+    const json& jm = doc["meshes"][mi];
+    if (jm.contains("extras") && jm["extras"].is_object() && jm["extras"].contains("targetNames") &&
+        jm["extras"]["targetNames"].is_array())
+      for (const json& n : jm["extras"]["targetNames"]) A.target_names_.push_back(n.is_string() ? n.get<std::string>() : "");
+  }
+
+  // Nodes: rest TRS or matrix, parents, default weights.
+  A.nodes_.resize(model.nodes.size());
+  for (size_t n = 0; n < model.nodes.size(); ++n) {
+    const tinygltf::Node& src = model.nodes[n];
+    Animation::Node& nd = A.nodes_[n];
+    const std::string nf = "nodes[" + std::to_string(n) + "]";
+    auto finite = [&](const std::vector<double>& v, const char* key) {
+      for (double x : v)
+        if (!std::isfinite(x)) rd.fail(nf + "." + key, "non-finite value");
+    };
+    finite(src.translation, "translation");
+    finite(src.rotation, "rotation");
+    finite(src.scale, "scale");
+    finite(src.matrix, "matrix");
+    finite(src.weights, "weights");
+    if (src.translation.size() == 3) nd.t = glm::vec3(src.translation[0], src.translation[1], src.translation[2]);
+    if (src.rotation.size() == 4) nd.r = glm::vec4(src.rotation[0], src.rotation[1], src.rotation[2], src.rotation[3]);
+    if (src.scale.size() == 3) nd.s = glm::vec3(src.scale[0], src.scale[1], src.scale[2]);
+    if (src.matrix.size() == 16) {
+      nd.has_matrix = true;
+      for (int k = 0; k < 16; ++k) glm::value_ptr(nd.matrix)[k] = float(src.matrix[k]);
+    }
+    for (double x : src.weights) nd.weights.push_back(float(x));
+    for (int c : src.children) {
+      if (c < 0 || size_t(c) >= model.nodes.size()) rd.fail(nf + ".children", "node index out of range");
+      if (A.nodes_[c].parent >= 0 || size_t(c) == n) rd.fail(nf + ".children", "node " + std::to_string(c) + " has two parents");
+      A.nodes_[c].parent = int(n);
+    }
+  }
+  for (size_t n = 0; n < A.nodes_.size(); ++n) {  // no cycles
+    size_t steps = 0;
+    for (int p = A.nodes_[n].parent; p >= 0; p = A.nodes_[p].parent)
+      if (++steps > A.nodes_.size()) rd.fail("nodes", "the node hierarchy has a cycle");
+  }
+  {
+    Animation::Node& mn = A.nodes_[A.mesh_node_];
+    if (mn.weights.empty())
+      for (double x : mesh.weights) {
+        if (!std::isfinite(x)) rd.fail(mf + ".weights", "non-finite value");
+        mn.weights.push_back(float(x));
+      }
+    mn.weights.resize(ntargets, 0.0f);
+  }
+  if (A.skinned_) {
+    const tinygltf::Skin& sk = model.skins[skin];
+    const std::string sf = "skins[" + std::to_string(skin) + "]";
+    if (sk.joints.empty()) rd.fail(sf + ".joints", "expected at least one joint");
+    for (int j : sk.joints) {
+      if (j < 0 || size_t(j) >= model.nodes.size()) rd.fail(sf + ".joints", "node index out of range");
+      A.skin_joints_.push_back(j);
+    }
+    A.ibm_.assign(sk.joints.size(), glm::mat4(1.0f));
+    if (sk.inverseBindMatrices >= 0) {
+      const std::vector<double> m = rd.values(sk.inverseBindMatrices, sf + ".inverseBindMatrices", 16, "a MAT4 accessor");
+      if (m.size() < 16 * sk.joints.size()) rd.fail(sf + ".inverseBindMatrices", "fewer matrices than joints");
+      for (size_t k = 0; k < sk.joints.size(); ++k)
+        for (int e = 0; e < 16; ++e) glm::value_ptr(A.ibm_[k])[e] = float(m[16 * k + e]);
+    }
+  }
+
+  // The animation: the first one; its channels sampled at 30 fps.
+  if (model.animations.empty()) rd.fail("animations", "no animation (expected the speech animation)");
+  const tinygltf::Animation& an = model.animations[0];
+  double duration = 0;
+  for (size_t c = 0; c < an.channels.size(); ++c) {
+    const tinygltf::AnimationChannel& ch = an.channels[c];
+    const std::string cf = "animations[0].channels[" + std::to_string(c) + "]";
+    Animation::Channel out;
+    if (ch.target_path == "translation") out.path = 0, out.comps = 3;
+    else if (ch.target_path == "rotation") out.path = 1, out.comps = 4;
+    else if (ch.target_path == "scale") out.path = 2, out.comps = 3;
+    else if (ch.target_path == "weights") out.path = 3, out.comps = int(ntargets);
+    else continue;  // other paths (extensions) do not move the mesh
+    if (ch.target_node < 0 || size_t(ch.target_node) >= model.nodes.size()) rd.fail(cf + ".target.node", "node index out of range");
+    out.node = ch.target_node;
+    if (A.nodes_[out.node].has_matrix) rd.fail(cf + ".target.node", "an animated node must not have a matrix");
+    if (out.path == 3) {
+      if (out.node != A.mesh_node_) continue;  // weights of another mesh
+      if (ntargets == 0) rd.fail(cf, "weights animated on a mesh without morph targets");
+    }
+    if (ch.sampler < 0 || size_t(ch.sampler) >= an.samplers.size()) rd.fail(cf + ".sampler", "sampler index out of range");
+    const tinygltf::AnimationSampler& s = an.samplers[ch.sampler];
+    const std::string sf = "animations[0].samplers[" + std::to_string(ch.sampler) + "]";
+    if (s.interpolation == "STEP") out.interp = 1;
+    else if (s.interpolation == "CUBICSPLINE") out.interp = 2;
+    else if (s.interpolation == "LINEAR" || s.interpolation.empty()) out.interp = 0;
+    else rd.fail(sf + ".interpolation", "expected LINEAR, STEP or CUBICSPLINE");
+    const std::vector<double> in = rd.values(s.input, sf + ".input", 1, "a SCALAR accessor");
+    int oc = 0;
+    const std::vector<double> ov = rd.values(s.output, sf + ".output", oc);
+    if (in.empty()) rd.fail(sf + ".input", "no keyframes");
+    for (size_t k = 0; k < in.size(); ++k) {
+      if (in[k] < 0) rd.fail(sf + ".input", "negative time");
+      if (k && in[k] <= in[k - 1]) rd.fail(sf + ".input", "times must increase strictly");
+    }
+    const size_t per_key = size_t(out.comps) * (out.interp == 2 ? 3 : 1);
+    if (ov.size() != in.size() * per_key)
+      rd.fail(sf + ".output", "expected " + std::to_string(per_key) + " values per keyframe");
+    for (double x : in) out.in.push_back(float(x));
+    for (double x : ov) out.out.push_back(float(x));
+    duration = std::max(duration, in.back());
+    A.channels_.push_back(std::move(out));
+  }
+  if (A.channels_.empty()) rd.fail("animations[0].channels", "no channel moves a node or the mesh's weights");
+  if (duration > 3600) rd.fail("animations[0]", "longer than an hour");
+  A.frames_ = int(std::lround(duration * kAnimationFps)) + 1;
+  return A;
+}
+
+}  // namespace im
