@@ -183,7 +183,7 @@ int main(int argc, char** argv) {
   demo->add_option("--device", demo_args.device, "Vulkan device: name substring or index");
   demo->add_flag("--cpu", demo_args.cpu, "Use the CPU reference implementations instead of Vulkan");
 
-  std::vector<cli::Runner> runners = {cli::setup_db(app)};
+  std::vector<cli::Runner> runners = {cli::setup_db(app), cli::setup_dataset(app)};
 
   try {
     app.parse(argc, argv);
