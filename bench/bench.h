@@ -32,5 +32,11 @@ struct Options {
 // Each appends its result rows to `results`.
 void bench_patch_search(const Options& opt, nlohmann::json& results, double peak_gflops);
 void bench_poisson(const Options& opt, nlohmann::json& results);
+// Issue 3: make-dataset, db check, db pack, mouth database to the device.
+// `dir`: where to generate (empty: a temporary directory, removed after).
+void bench_dataset(const Options& opt, nlohmann::json& results, const std::string& dir);
+// A packed mouth database onto the device (and, when `dir` is given, the
+// same database from its PNG directory, side by side).
+void bench_db_load(const Options& opt, nlohmann::json& results, const std::string& pack, const std::string& dir);
 
 }  // namespace im::bench

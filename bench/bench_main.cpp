@@ -13,7 +13,7 @@
 using namespace im;
 
 int main(int argc, char** argv) {
-  CLI::App app{"innermouth-bench: patch-search and Poisson throughput (medians of --reps runs after a warm-up)"};
+  CLI::App app{"innermouth-bench: patch-search and Poisson throughput, synthetic dataset and database loading (medians of --reps runs after a warm-up)"};
   app.require_subcommand(1);
   bench::Options opt;
   std::string json_path;
@@ -27,6 +27,16 @@ int main(int argc, char** argv) {
   common(ps);
   auto* po = app.add_subcommand("poisson", "Poisson seamless transition of the 241x201 mouth region: Vulkan vs OpenCV seamlessClone");
   common(po);
+  auto* ds = app.add_subcommand("dataset", "Synthetic dataset: make-dataset (full default), db check, db pack, and the "
+                                          "packed vs PNG mouth database onto the Vulkan device");
+  common(ds);
+  std::string ds_dir;
+  ds->add_option("--dir", ds_dir, "Generate here and keep it (default: a temporary directory)");
+  auto* dl = app.add_subcommand("db-load", "A packed mouth database onto the Vulkan device (optionally vs its PNG directory)");
+  common(dl);
+  std::string dl_pack, dl_dir;
+  dl->add_option("pack", dl_pack, "Pack file (innermouth db pack)")->required();
+  dl->add_option("--dir", dl_dir, "The same database as a directory, timed side by side");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -51,6 +61,8 @@ int main(int argc, char** argv) {
     doc["results"] = nlohmann::json::array();
     if (*ps) bench::bench_patch_search(opt, doc["results"], peak);
     if (*po) bench::bench_poisson(opt, doc["results"]);
+    if (*ds) bench::bench_dataset(opt, doc["results"], ds_dir);
+    if (*dl) bench::bench_db_load(opt, doc["results"], dl_pack, dl_dir);
     if (!json_path.empty()) write_text_atomic(json_path, doc.dump(2) + "\n");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "innermouth-bench: %s\n", e.what());

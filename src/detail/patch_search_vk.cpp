@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <future>
 #include <stdexcept>
 
 #include "patch_search_config.h"
@@ -48,34 +49,51 @@ struct VkPatchSearch::Impl {
   std::vector<Chunk> chunks;
   int slots_total = 0;
   double upload_ms = 0;
-  vk::Kernel norms_k, search_k, reduce_k, gather_k, blend_k;
+  // The norms kernel is made first (the upload needs it); the others are
+  // compiled on a second thread while the database is copied in, because on
+  // lavapipe pipeline creation is a JIT compile of about half a second.
+  std::unique_ptr<vk::Kernel> norms_k, search_k, reduce_k, gather_k, blend_k;
 
   Impl(vk::Context& c, const MouthDbView& db, int ips)
-      : ctx(c),
-        W(db.width),
-        H(db.height),
-        N(db.count),
-        per_slot(ips),
-        norms_k(c, "patch_norms.comp",
-                {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}, sizeof(SearchPC)),
-        search_k(c, "patch_search.comp",
-                 {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                  VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-                 sizeof(SearchPC)),
-        reduce_k(c, "patch_reduce.comp",
-                 {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-                 sizeof(ReducePC)),
-        gather_k(c, "blend_gather.comp",
-                 {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-                 sizeof(GatherPC)),
-        blend_k(c, "blend.comp",
-                {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                 VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                 VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-                sizeof(BlendPC)) {
+      : ctx(c), W(db.width), H(db.height), N(db.count), per_slot(ips) {
+    std::future<void> others = std::async(std::launch::async, [this, &c] {
+      search_k = std::make_unique<vk::Kernel>(
+          c, "patch_search.comp",
+          std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                                        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+          uint32_t(sizeof(SearchPC)));
+      reduce_k = std::make_unique<vk::Kernel>(
+          c, "patch_reduce.comp",
+          std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+          uint32_t(sizeof(ReducePC)));
+      gather_k = std::make_unique<vk::Kernel>(
+          c, "blend_gather.comp",
+          std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+          uint32_t(sizeof(GatherPC)));
+      blend_k = std::make_unique<vk::Kernel>(
+          c, "blend.comp",
+          std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+          uint32_t(sizeof(BlendPC)));
+    });
+    try {
+      upload(c, db);
+    } catch (...) {
+      others.wait();  // never leave the thread writing into a dying object
+      throw;
+    }
+    others.get();  // rethrows a pipeline-creation failure
+  }
+
+  void upload(vk::Context& c, const MouthDbView& db) {
+    norms_k = std::make_unique<vk::Kernel>(
+        c, "patch_norms.comp",
+        std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+        uint32_t(sizeof(SearchPC)));
     Grid g = Grid::for_size(W, H);
     cols = g.cols;
     rows = g.rows;
@@ -122,18 +140,25 @@ struct VkPatchSearch::Impl {
         staging.resize(bytes);
         dst = staging.data();
       }
-      std::memset(dst, 0, bytes);
+      // One pass in address order: each row's left margin, its pixels, its
+      // right padding (the margins must read as zero). Writing every byte
+      // once matters: a separate memset of the fresh mapping first cost as
+      // much again as the copy (page faults + a second pass over 500 MB).
+      const size_t right = size_t(pitch - PS_MARGIN - W) * 4;
       for (int i = 0; i < ch.count; ++i) {
         const uint8_t* im = db.rgba + size_t(first + i) * px * 4;
-        for (int y = 0; y < H; ++y)
-          std::memcpy(dst + (size_t(i) * image_stride + size_t(y) * pitch + PS_MARGIN) * 4, im + size_t(y) * W * 4,
-                      size_t(W) * 4);
+        uint8_t* d = dst + size_t(i) * image_stride * 4;
+        for (int y = 0; y < H; ++y, d += size_t(pitch) * 4) {
+          std::memset(d, 0, size_t(PS_MARGIN) * 4);
+          std::memcpy(d + size_t(PS_MARGIN) * 4, im + size_t(y) * W * 4, size_t(W) * 4);
+          std::memset(d + size_t(PS_MARGIN + W) * 4, 0, right);
+        }
       }
       if (!staging.empty()) rec.upload(ch.images, staging.data(), bytes);
       SearchPC pc{};
       fill_pc(pc, ch);
       rec.fill(ch.norms, 0);  // margins of the table are read (for skipped candidates): keep them defined
-      rec.dispatch(norms_k, {vk::Binding::texel(ch.images_view), vk::Binding::buffer_of(ch.norms)}, &pc, sizeof pc,
+      rec.dispatch(*norms_k, {vk::Binding::texel(ch.images_view), vk::Binding::buffer_of(ch.norms)}, &pc, sizeof pc,
                    uint32_t((cells + PS_LOCAL_1D - 1) / PS_LOCAL_1D), uint32_t(ch.count));
       rec.submit();
       chunks.push_back(std::move(ch));
@@ -231,14 +256,14 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
     m.fill_pc(pc, ch);
     pc.n_runs = int(runs.size());
     pc.run_offset = 0;
-    rec.dispatch(m.search_k,
+    rec.dispatch(*m.search_k,
                  {vk::Binding::texel(ch.images_view4), vk::Binding::texel(ch.norms_view), vk::Binding::texel(qview),
                   vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial)},
                  &pc, sizeof pc, uint32_t(runs.size()), uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X));
   }
   rec.timestamp("reduce");
   ReducePC rpc{int(uq.size()), m.slots_total, 0, 0};
-  rec.dispatch(m.reduce_k,
+  rec.dispatch(*m.reduce_k,
                {vk::Binding::buffer_of(partial), vk::Binding::buffer_of(qpos_b), vk::Binding::buffer_of(result)}, &rpc,
                sizeof rpc, uint32_t((uq.size() + PS_LOCAL_1D - 1) / PS_LOCAL_1D));
   std::vector<int32_t> res(uq.size() * 4);
@@ -289,13 +314,13 @@ Rgba8Image VkPatchSearch::blend(const Rgba8Image& input, const std::vector<NnfEn
     uint32_t gx = uint32_t(std::min<size_t>(nnf.size(), 65535)), gy = uint32_t((nnf.size() + 65534) / 65535);
     for (const Impl::Chunk& ch : m.chunks) {
       GatherPC pc{m.W, m.H, int(nnf.size()), ch.first, ch.count, m.pitch, m.image_stride, 0};
-      rec.dispatch(m.gather_k,
+      rec.dispatch(*m.gather_k,
                    {vk::Binding::texel(ch.images_view), vk::Binding::buffer_of(sel_b), vk::Binding::buffer_of(patches_b)},
                    &pc, sizeof pc, gx, gy);
     }
   }
   BlendPC bpc{m.W, m.H, m.cols, m.rows};
-  rec.dispatch(m.blend_k,
+  rec.dispatch(*m.blend_k,
                {vk::Binding::buffer_of(in_b), vk::Binding::buffer_of(cell_b), vk::Binding::buffer_of(patches_b),
                 vk::Binding::buffer_of(out_b), vk::Binding::buffer_of(cov_b)},
                &bpc, sizeof bpc, uint32_t((m.W + 7) / 8), uint32_t((m.H + 7) / 8));
