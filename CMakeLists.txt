@@ -26,7 +26,9 @@ pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)  # checksums of pac
 
 # Warnings on an INTERFACE target so every target of ours gets the same ones.
 add_library(innermouth_warnings INTERFACE)
-target_compile_options(innermouth_warnings INTERFACE -Wall -Wextra -Wno-missing-field-initializers)
+# -Wno-restrict: GCC 12 reports a false -Wrestrict on std::string operator+ at
+# -O2/-O3 (GCC bug 105329); it fires in several files on ordinary concatenation.
+target_compile_options(innermouth_warnings INTERFACE -Wall -Wextra -Wno-missing-field-initializers -Wno-restrict)
 
 # --- Shaders: GLSL -> SPIR-V in the build tree -> embedded C++ arrays --------
 file(GLOB SHADER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.comp

@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "core/image.h"
 #include "mouthdb/mouth_db.h"
+#include "test_support.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -327,6 +328,18 @@ TEST_F(MouthDbManifest, MissingImage) {
 TEST_F(MouthDbManifest, CorruptImage) {
   write_file(dir / "000002.png", "\x89PNG\r\n\x1a\n this is not really a png");
   expect_error(dir, {"manifest.json", "images[2].file", "000002.png", "cannot decode"});
+}
+
+TEST_F(MouthDbManifest, TruncatedImage) {
+  const std::string good = read_file(dir / "000001.png");
+  write_file(dir / "000001.png", good.substr(0, good.size() / 2));
+  expect_error(dir, {"manifest.json", "images[1].file", "000001.png", "cannot"});
+}
+
+TEST_F(MouthDbManifest, ImageBombIsRefusedFromItsHeader) {
+  // 100,000 x 100,000 pixels would be 40 GB of RGBA: refused before decoding.
+  write_file(dir / "000002.png", im::test::png_declaring(100000, 100000));
+  expect_error(dir, {"manifest.json", "images[2].file", "000002.png", "100000x100000"});
 }
 
 TEST_F(MouthDbManifest, ImageIsADirectory) {

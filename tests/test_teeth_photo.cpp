@@ -3,6 +3,8 @@
 // input must give a one-line InputError naming the file (and the field).
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -337,27 +339,7 @@ void expect_sidecar_error(const std::string& name, const std::function<void(json
 }
 
 // A PNG whose header declares w x h pixels (valid CRCs, a token IDAT).
-std::string png_declaring(uint32_t w, uint32_t h) {
-  auto crc32 = [](const std::string& s) {
-    uint32_t c = 0xffffffffu;
-    for (unsigned char ch : s) {
-      c ^= ch;
-      for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
-    }
-    return c ^ 0xffffffffu;
-  };
-  auto be32 = [](uint32_t v) {
-    std::string s(4, '\0');
-    for (int i = 0; i < 4; ++i) s[size_t(i)] = char((v >> (24 - 8 * i)) & 0xff);
-    return s;
-  };
-  auto chunk = [&](const std::string& type, const std::string& data) {
-    return be32(uint32_t(data.size())) + type + data + be32(crc32(type + data));
-  };
-  std::string ihdr = be32(w) + be32(h) + std::string("\x08\x02\x00\x00\x00", 5);
-  std::string idat("\x78\x9c\x63\x00\x00\x00\x01\x00\x01", 9);
-  return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR", ihdr) + chunk("IDAT", idat) + chunk("IEND", "");
-}
+using im::test::png_declaring;
 
 }  // namespace
 

@@ -3,6 +3,8 @@
 // format, loader and checker (src/tonguedb/tongue_db.h).
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <atomic>
 #include <chrono>
 #include <cstring>
@@ -100,36 +102,7 @@ im::TongueDb make_tiny_db() {
   return db;
 }
 
-// Standard CRC-32 (PNG chunks).
-uint32_t crc32(const uint8_t* d, size_t n) {
-  uint32_t c = 0xffffffffu;
-  for (size_t i = 0; i < n; ++i) {
-    c ^= d[i];
-    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
-  }
-  return c ^ 0xffffffffu;
-}
-void put_chunk(std::string& out, const char* type, const std::string& data) {
-  auto be32 = [&](uint32_t v) {
-    for (int s = 24; s >= 0; s -= 8) out.push_back(char((v >> s) & 0xff));
-  };
-  be32(uint32_t(data.size()));
-  std::string td = std::string(type, 4) + data;
-  out += td;
-  be32(crc32(reinterpret_cast<const uint8_t*>(td.data()), td.size()));
-}
-// A valid-looking PNG whose header declares w x h RGBA pixels.
-std::string png_declaring(uint32_t w, uint32_t h) {
-  std::string png("\x89PNG\r\n\x1a\n", 8);
-  std::string ihdr;
-  for (uint32_t v : {w, h})
-    for (int s = 24; s >= 0; s -= 8) ihdr.push_back(char((v >> s) & 0xff));
-  ihdr += std::string("\x08\x06\x00\x00\x00", 5);
-  put_chunk(png, "IHDR", ihdr);
-  put_chunk(png, "IDAT", std::string("\x78\x9c\x03\x00\x00\x00\x00\x01", 8));
-  put_chunk(png, "IEND", "");
-  return png;
-}
+using im::test::png_declaring;
 
 // Loads and expects an InputError whose one-line message has all `parts`.
 void expect_load_error(const fs::path& dir, std::initializer_list<std::string> parts) {
