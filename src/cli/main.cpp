@@ -19,6 +19,7 @@
 #include "detail/detail.h"
 #include "example/dlib_example.h"
 #include "mouthdb/mouth_db.h"
+#include "synth/dataset.h"
 #include "vk/check.h"
 #include "vk/context.h"
 
@@ -177,8 +178,9 @@ int main(int argc, char** argv) {
 
   std::string demo_out = "out/demo";
   DetailArgs demo_args;
-  auto* demo = app.add_subcommand("demo", "The main job on the embedded default: build the example, then run "
-                                          "`detail` on it (result.png, before-after.png, nnf.csv)");
+  auto* demo = app.add_subcommand("demo", "The main job on the embedded defaults: generate the synthetic speaker "
+                                          "(DIR/dataset, as make-dataset; see DIR/dataset/contact.png), build the real "
+                                          "dlib example and run `detail` on it (result.png, before-after.png, nnf.csv)");
   demo->add_option("--out", demo_out, "Output directory")->capture_default_str();
   demo->add_option("--device", demo_args.device, "Vulkan device: name substring or index");
   demo->add_flag("--cpu", demo_args.cpu, "Use the CPU reference implementations instead of Vulkan");
@@ -213,6 +215,15 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "innermouth: example in %s: %d database images, query %s (box %d), mask %d pixels\n",
                    dir.c_str(), s.db_images, s.query_photo.c_str(), s.query_box, s.mask_pixels);
       if (*example) return kExitOk;
+      // The synthetic speaker: every input of the method, generated.
+      synth::DatasetOptions dopt;
+      dopt.out = dir / "dataset";
+      dopt.force = true;  // the demo's own output: regenerate it
+      const auto rep = synth::make_dataset(dopt, [](const std::string& s) {
+        std::fprintf(stderr, "make-dataset: %s\n", s.c_str());
+      });
+      std::fprintf(stderr, "innermouth: synthetic speaker in %s (%.1f s); look at %s\n", dopt.out.c_str(),
+                   rep.seconds_total, (dopt.out / "contact.png").c_str());
       demo_args.input = (dir / "query.png").string();
       demo_args.mask = (dir / "mask.png").string();
       demo_args.db = (dir / "mouth-db").string();

@@ -120,11 +120,11 @@ std::string read_manifest_text(const fs::path& dir, const fs::path& manifest) {
   const std::string mp = manifest.string();
   std::error_code ec;
   if (!fs::exists(dir, ec))
-    throw InputError(where(mp, "", "mouth database directory " + quote_str(dir.string()) +
+    throw InputError(where(mp, "", "database directory " + quote_str(dir.string()) +
                                        " does not exist (expected a directory holding manifest.json)"));
   if (!fs::is_directory(dir, ec))
     throw InputError(where(mp, "", quote_str(dir.string()) +
-                                       " is not a directory (expected a mouth database directory)"));
+                                       " is not a directory (expected a database directory)"));
   if (!fs::exists(manifest, ec)) throw InputError(where(mp, "", "no such file (expected the database manifest)"));
   if (!fs::is_regular_file(manifest, ec))
     throw InputError(where(mp, "", "not a regular file (expected the database manifest)"));
