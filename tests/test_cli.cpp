@@ -11,23 +11,15 @@
 #include "core/image.h"
 #include "detail/grid.h"
 #include "example/dlib_example.h"
+#include "test_support.h"
 
 namespace fs = std::filesystem;
 
 namespace im {
 namespace {
 
-struct Result {
-  int code;
-  std::string err, out;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using Result = test::CliResult;
+using test::slurp;
 
 class CliTest : public ::testing::Test {
  protected:
@@ -39,13 +31,7 @@ class CliTest : public ::testing::Test {
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
   // Runs the CLI with the validation layer required (a validation error exits 3).
-  Result run(const std::string& args) {
-    fs::path e = dir_ / "stderr.txt", o = dir_ / "stdout.txt";
-    std::string cmd = std::string("INNERMOUTH_VALIDATION=1 VK_LAYER_DUPLICATE_MESSAGE_LIMIT=0 ") + INNERMOUTH_CLI + " " +
-                      args + " >" + o.string() + " 2>" + e.string() + " </dev/null";
-    int rc = std::system(cmd.c_str());
-    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(e), slurp(o)};
-  }
+  Result run(const std::string& args) { return test::run_cli(args, dir_); }
   std::string ex(const std::string& f) { return (dir_ / "ex" / f).string(); }
   std::string tmp(const std::string& f) { return (dir_ / f).string(); }
   std::string base_args() { return "detail --input " + ex("query.png") + " --mask " + ex("mask.png") + " --mouth-db " + ex("mouth-db"); }

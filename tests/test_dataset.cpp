@@ -25,17 +25,8 @@ namespace fs = std::filesystem;
 namespace im {
 namespace {
 
-struct Result {
-  int code;
-  std::string err, out;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using Result = test::CliResult;
+using test::slurp;
 
 // Every regular file under `dir` -> XXH3 of its bytes.
 std::map<std::string, uint64_t> tree_hashes(const fs::path& dir) {
@@ -58,13 +49,7 @@ class DatasetTest : public ::testing::Test {
     delete dir_;
     dir_ = nullptr;
   }
-  static Result run(const std::string& args) {
-    const fs::path e = dir_->path() / "stderr.txt", o = dir_->path() / "stdout.txt";
-    const std::string cmd = std::string("INNERMOUTH_VALIDATION=1 VK_LAYER_DUPLICATE_MESSAGE_LIMIT=0 ") + INNERMOUTH_CLI +
-                            " " + args + " >" + o.string() + " 2>" + e.string() + " </dev/null";
-    const int rc = std::system(cmd.c_str());
-    return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(e), slurp(o)};
-  }
+  static Result run(const std::string& args) { return test::run_cli(args, dir_->path()); }
   static fs::path a(const std::string& f = "") { return f.empty() ? dir_->path() / "a" : dir_->path() / "a" / f; }
   static fs::path tmp(const std::string& f) { return dir_->path() / f; }
   static test::TempDir* dir_;

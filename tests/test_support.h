@@ -6,6 +6,10 @@
 
 #include <cstdint>
 #include <cstring>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -40,6 +44,29 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+// A whole file as bytes ("" when it cannot be read).
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// The real innermouth binary, run through the shell with the validation
+// layer required (a validation error exits 3); stdout and stderr are
+// captured in files under `scratch`.
+struct CliResult {
+  int code;
+  std::string err, out;
+};
+inline CliResult run_cli(const std::string& args, const std::filesystem::path& scratch) {
+  const auto e = scratch / "stderr.txt", o = scratch / "stdout.txt";
+  const std::string cmd = std::string("INNERMOUTH_VALIDATION=1 VK_LAYER_DUPLICATE_MESSAGE_LIMIT=0 ") + INNERMOUTH_CLI +
+                          " " + args + " >" + o.string() + " 2>" + e.string() + " </dev/null";
+  const int rc = std::system(cmd.c_str());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(e), slurp(o)};
+}
 
 // The bytes of a well-formed PNG whose header declares w x h RGB pixels (an
 // "image bomb" when large): IHDR with a correct CRC, a tiny IDAT, IEND.

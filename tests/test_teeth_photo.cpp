@@ -34,24 +34,7 @@ using im::synth::TeethPhoto;
 
 namespace {
 
-class TeethTempDir {
- public:
-  TeethTempDir() {
-    static std::atomic<int> counter{0};
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    path_ = fs::temp_directory_path() / ("im-test-teeth-" + std::to_string(::getpid()) + "-" +
-                                         std::to_string(stamp) + "-" + std::to_string(counter++));
-    fs::create_directories(path_);
-  }
-  ~TeethTempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using TeethTempDir = im::test::TempDir;
 
 // The full-size photo of seed 1, made once for the whole file.
 const TeethPhoto& photo() {

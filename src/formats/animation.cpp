@@ -16,6 +16,7 @@
 #include <tiny_gltf.h>
 
 #include "core/error.h"
+#include "core/manifest_util.h"
 
 namespace im {
 namespace fs = std::filesystem;
@@ -25,12 +26,6 @@ namespace {
 
 constexpr uintmax_t kMaxFileBytes = uintmax_t(1) << 30;  // tinygltf takes 32-bit lengths
 
-std::string one_line(std::string s) {
-  while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
-  for (char& c : s)
-    if (c == '\n' || c == '\r') c = ';';
-  return s;
-}
 
 // --- Image guard: header sizes first, then OpenCV decodes to RGBA8. ----------
 

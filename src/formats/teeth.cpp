@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/manifest_util.h"
 
 namespace im {
 namespace fs = std::filesystem;
@@ -16,18 +17,6 @@ constexpr const char* kFormat = "innermouth-teeth-landmarks";
 constexpr const char* kScheme = "ibug68";
 constexpr uintmax_t kMaxJsonBytes = uintmax_t(4) << 20;
 
-// One line: control characters become spaces.
-std::string one_line(std::string s) {
-  for (char& c : s)
-    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
-  return s;
-}
-std::string quote_str(const std::string& s) { return "\"" + one_line(s) + "\""; }
-std::string describe(const nlohmann::json& v) {
-  std::string d = v.dump();
-  if (d.size() > 60) d = d.substr(0, 57) + "...";
-  return one_line(d);
-}
 std::string num(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%g", v);

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/manifest_util.h"
 #include "core/image.h"
 #include "core/problems.h"
 #include "pack/pack.h"
@@ -24,35 +25,9 @@ constexpr const char* kFormat = "innermouth-mouth-db";
 constexpr int kMinSide = 6;       // one patch (method.md: P = 6)
 constexpr int kMaxSide = 16384;   // keeps count * W * H * 4 far from overflow
 
-// Number of decoding / encoding threads: the machines this runs on have 2 to
-// 16 cores; PNG decoding scales well up to a handful of threads.
-unsigned io_threads(size_t jobs) {
-  unsigned hw = std::thread::hardware_concurrency();
-  if (hw == 0) hw = 2;
-  hw = std::min(hw, 8u);
-  return unsigned(std::max<size_t>(1, std::min<size_t>(hw, jobs)));
-}
 
-// One line: control characters (a parser's "last read" token, odd file
-// names) become spaces.
-std::string one_line(std::string s) {
-  for (char& c : s)
-    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
-  return s;
-}
 
-// (Built with append: GCC 12 warns falsely (-Wrestrict) on "\"" + string.)
-std::string quote_str(const std::string& s) {
-  std::string q = "\"";
-  q.append(one_line(s)).append("\"");
-  return q;
-}
 
-std::string describe(const nlohmann::json& v) {
-  std::string d = v.dump();
-  if (d.size() > 60) d = d.substr(0, 57) + "...";
-  return one_line(d);
-}
 
 std::string entry_field(size_t k, const char* key) {
   return "images[" + std::to_string(k) + "]." + key;
@@ -81,17 +56,6 @@ int read_side(const nlohmann::json& m, const std::string& mp, const char* key) {
   return int(v);
 }
 
-// True when `p` (absolute, canonical) lies inside `root` (absolute, canonical).
-bool inside(const fs::path& root, const fs::path& p) {
-  auto r = root.begin(), re = root.end();
-  auto q = p.begin(), qe = p.end();
-  // A trailing empty component ("dir/") is not a real component.
-  for (; r != re; ++r, ++q) {
-    if (r->empty()) continue;
-    if (q == qe || *q != *r) return false;
-  }
-  return true;
-}
 
 // Checks that a manifest file entry is a relative path staying inside `dir`;
 // returns its canonical location (used to find duplicates).
@@ -110,7 +74,7 @@ fs::path check_entry_path(const fs::path& dir_canon, const fs::path& dir, const 
   std::error_code ec;
   fs::path canon = fs::weakly_canonical(dir / norm, ec);
   if (ec) throw InputError(where(mp, field, "cannot resolve " + quote_str(file) + ": " + one_line(ec.message())));
-  if (!inside(dir_canon, canon))
+  if (!path_inside(dir_canon, canon))
     throw InputError(where(mp, field, "expected a file inside the database directory, but " + quote_str(file) +
                                           " resolves to " + quote_str(canon.string())));
   return canon;
@@ -203,16 +167,7 @@ namespace {
 bool parse_manifest(const std::string& text, const std::string& mp, const fs::path& dir, Problems& p, MouthDb& db,
                     std::vector<fs::path>* paths, std::vector<size_t>* entry_index) {
   nlohmann::json m;
-  try {
-    m = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    p.add(mp, "", "invalid JSON at byte " + std::to_string(e.byte) + ": " + one_line(e.what()));
-    return false;
-  }
-  if (!m.is_object()) {
-    p.add(mp, "", "expected a JSON object at the top level, got " + describe(m));
-    return false;
-  }
+  if (!parse_json_object(text, mp, p, m)) return false;
   bool ok = true;
   auto fmt = m.find("format");
   if (fmt == m.end()) {

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/manifest_util.h"
 #include "core/image.h"
 #include "phonetics/combinations.h"
 
@@ -25,38 +26,7 @@ namespace {
 
 constexpr TonguePart kParts[3] = {TonguePart::kIn, TonguePart::kPeak, TonguePart::kOut};
 
-// Decoding / encoding threads: PNG work scales well up to a handful.
-unsigned io_threads(size_t jobs) {
-  unsigned hw = std::thread::hardware_concurrency();
-  if (hw == 0) hw = 2;
-  hw = std::min(hw, 8u);
-  return unsigned(std::max<size_t>(1, std::min<size_t>(hw, jobs)));
-}
 
-// One line: control characters become spaces.
-std::string one_line(std::string s) {
-  for (char& c : s)
-    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
-  return s;
-}
-std::string quote_str(const std::string& s) {
-  std::string q;  // appended, not "\"" + s: GCC 12 warns falsely (-Wrestrict) on that
-  q.reserve(s.size() + 2);
-  q += '"';
-  q += one_line(s);
-  q += '"';
-  return q;
-}
-std::string describe(const nlohmann::json& v) {
-  std::string d;
-  try {
-    d = v.dump();
-  } catch (const nlohmann::json::exception&) {
-    d = "(unprintable value)";
-  }
-  if (d.size() > 60) d = d.substr(0, 57) + "...";
-  return one_line(d);
-}
 
 std::string set_field(size_t k) { return "combinations[" + std::to_string(k) + "]"; }
 std::string part_field(size_t k, TonguePart p) { return set_field(k) + "." + tongue_part_name(p); }
@@ -64,16 +34,6 @@ std::string entry_field(size_t k, TonguePart p, size_t j) {
   return part_field(k, p) + "[" + std::to_string(j) + "]";
 }
 
-// True when `p` (absolute, canonical) lies inside `root` (absolute, canonical).
-bool inside(const fs::path& root, const fs::path& p) {
-  auto r = root.begin(), re = root.end();
-  auto q = p.begin(), qe = p.end();
-  for (; r != re; ++r, ++q) {
-    if (r->empty()) continue;  // a trailing "dir/" is no component
-    if (q == qe || *q != *r) return false;
-  }
-  return true;
-}
 
 // The lexical rules for a file entry: a non-empty relative path that stays
 // inside the directory. Returns what was expected, or "" when it is fine.
@@ -135,16 +95,7 @@ struct Parsed {
 Parsed parse_manifest(const std::string& text, const std::string& mp, Problems& pr) {
   Parsed out;
   nlohmann::json m;
-  try {
-    m = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    pr.add(mp, "", "invalid JSON at byte " + std::to_string(e.byte) + ": " + one_line(e.what()));
-    return out;
-  }
-  if (!m.is_object()) {
-    pr.add(mp, "", "expected a JSON object at the top level, got " + describe(m));
-    return out;
-  }
+  if (!parse_json_object(text, mp, pr, m)) return out;
   out.readable = true;
 
   auto fmt = m.find("format");
@@ -387,7 +338,7 @@ void check_files(const fs::path& dir, const std::string& mp, Parsed& parsed, Pro
       pr.add(mp, en.field, "cannot resolve " + quote_str(en.file) + ": " + one_line(ec.message()));
       continue;
     }
-    if (!inside(dir_canon, canon)) {
+    if (!path_inside(dir_canon, canon)) {
       pr.add(mp, en.field, "expected a file inside the database directory, but " + quote_str(en.file) +
                                " resolves to " + quote_str(canon.string()) + " (a symbolic link leads outside)");
       continue;
