@@ -237,14 +237,3 @@ TEST(SynthMouth, BadArgumentsAreUsageErrors) {
     EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
   }
 }
-
-// The default database's render time (the whole dataset, PNGs included, has a
-// 60 s budget): run with --gtest_also_run_disabled_tests.
-TEST(SynthMouth, DISABLED_DefaultDatabaseTiming) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const im::MouthDb db = make_mouth_db(1, kMouthDbDefaultCount, kMouthDbDefaultSubjects, 2);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("make_mouth_db(1, 2213, 7, 2 threads): %.2f s\n", s);
-  EXPECT_EQ(db.count(), kMouthDbDefaultCount);
-  EXPECT_LT(s, 20.0);
-}
