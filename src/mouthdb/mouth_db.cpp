@@ -100,58 +100,14 @@ std::string read_manifest_text(const fs::path& dir, const fs::path& manifest) {
   return ss.str();
 }
 
-// Runs job(i) for i in [0, n) on a few threads. job returns an error message
-// (empty when it succeeded). Returns the error of the lowest failing index,
-// or the empty string, independent of the scheduling.
+// The lowest failing index and its message ({n, ""} when none failed),
+// independent of the scheduling.
 template <class Job>
 std::pair<size_t, std::string> parallel_for_first_error(size_t n, Job job) {
-  const unsigned nt = io_threads(n);
-  std::atomic<size_t> next{0};
-  std::atomic<size_t> first_fail{n};
-  std::vector<std::string> err(nt);
-  std::vector<size_t> err_at(nt, n);
-  auto worker = [&](unsigned t) {
-    for (;;) {
-      size_t i = next.fetch_add(1);
-      // Indices are handed out in increasing order, so once one is beyond the
-      // lowest known failure nothing lower can come any more.
-      if (i >= n || i > first_fail.load()) return;
-      std::string e;
-      try {
-        e = job(i);
-      } catch (const std::exception& ex) {
-        e = one_line(ex.what());
-        if (e.empty()) e = "unexpected error";
-      } catch (...) {
-        e = "unexpected error";
-      }
-      if (!e.empty()) {
-        if (i < err_at[t]) {
-          err_at[t] = i;
-          err[t] = std::move(e);
-        }
-        size_t cur = first_fail.load();
-        while (i < cur && !first_fail.compare_exchange_weak(cur, i)) {
-        }
-      }
-    }
-  };
-  if (nt == 1) {
-    worker(0);
-  } else {
-    std::vector<std::thread> th;
-    th.reserve(nt);
-    for (unsigned t = 0; t < nt; ++t) th.emplace_back(worker, t);
-    for (auto& x : th) x.join();
-  }
-  size_t best = n;
-  std::string msg;
-  for (unsigned t = 0; t < nt; ++t)
-    if (err_at[t] < best) {
-      best = err_at[t];
-      msg = err[t];
-    }
-  return {best, msg};
+  const std::vector<std::string> err = parallel_errors(n, true, job);
+  for (size_t i = 0; i < n; ++i)
+    if (!err[i].empty()) return {i, err[i]};
+  return {n, std::string()};
 }
 
 }  // namespace

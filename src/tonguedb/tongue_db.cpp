@@ -271,48 +271,6 @@ std::string read_manifest_text(const fs::path& dir, const fs::path& manifest, Pr
   return ss.str();
 }
 
-// Runs job(i) for i in [0, n) on a few threads; job returns an error message
-// ("" on success). With stop_at_first, indices beyond the lowest failure are
-// skipped. Returns the messages by index, independent of the scheduling
-// (with stop_at_first: only the lowest failure is guaranteed to be there).
-template <class Job>
-std::vector<std::string> parallel_errors(size_t n, bool stop_at_first, Job job) {
-  std::vector<std::string> err(n);
-  const unsigned nt = io_threads(n);
-  std::atomic<size_t> next{0};
-  std::atomic<size_t> first_fail{n};
-  auto worker = [&]() {
-    for (;;) {
-      const size_t i = next.fetch_add(1);
-      if (i >= n) return;
-      if (stop_at_first && i > first_fail.load()) return;
-      std::string e;
-      try {
-        e = job(i);
-      } catch (const std::exception& ex) {
-        e = one_line(ex.what());
-        if (e.empty()) e = "unexpected error";
-      } catch (...) {
-        e = "unexpected error";
-      }
-      if (!e.empty()) {
-        err[i] = std::move(e);
-        size_t cur = first_fail.load();
-        while (i < cur && !first_fail.compare_exchange_weak(cur, i)) {
-        }
-      }
-    }
-  };
-  if (nt == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> th;
-    th.reserve(nt);
-    for (unsigned t = 0; t < nt; ++t) th.emplace_back(worker);
-    for (auto& x : th) x.join();
-  }
-  return err;
-}
 
 // The directory-level part shared by load and check: resolves every entry
 // inside the directory (symlinks included), then reads the images (into
