@@ -23,6 +23,13 @@ find_package(TinyGLTF REQUIRED)     # glTF animations (synthetic speaker, loader
 find_program(GLSLC glslc REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)  # checksums of packed databases
+# flite (Debian flite1-dev): text -> words -> syllables -> phones with times,
+# for `innermouth plan --text` (timings without a hand-written syllable file).
+find_path(FLITE_INCLUDE_DIR flite/flite.h REQUIRED)
+foreach(lib flite_cmu_us_kal flite_usenglish flite_cmulex flite)
+  find_library(FLITE_${lib} ${lib} REQUIRED)
+  list(APPEND FLITE_LIBRARIES ${FLITE_${lib}})
+endforeach()
 
 # Warnings on an INTERFACE target so every target of ours gets the same ones.
 add_library(innermouth_warnings INTERFACE)
@@ -56,10 +63,10 @@ add_custom_command(OUTPUT ${EMBED_CPP}
 file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 list(FILTER CORE_SOURCES EXCLUDE REGEX "/src/cli/")
 add_library(innermouth_core STATIC ${CORE_SOURCES} ${EMBED_CPP})
-target_include_directories(innermouth_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/shaders)
+target_include_directories(innermouth_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/shaders ${FLITE_INCLUDE_DIR})
 target_link_libraries(innermouth_core
   PUBLIC Vulkan::Vulkan ${OpenCV_LIBS} glm::glm nlohmann_json::nlohmann_json Threads::Threads Eigen3::Eigen OpenImageIO::OpenImageIO
-         TinyGLTF::TinyGLTF PkgConfig::XXHASH
+         TinyGLTF::TinyGLTF PkgConfig::XXHASH ${FLITE_LIBRARIES}
   PRIVATE innermouth_warnings)
 # The fast CPU reference picks AVX2 at run time (function multiversioning), so
 # the binaries run on any x86-64; INNERMOUTH_NATIVE tunes everything for this CPU.

@@ -14,6 +14,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libdlib19.1 libdlib-data
   libxxhash-dev
+  flite1-dev pocketsphinx-testdata
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
