@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "formats/syllables.h"
+#include "phonetics/phonemes.h"
 #include "synth/sentence.h"
 #include "test_support.h"
 
@@ -65,4 +66,48 @@ TEST(Syllables, FileRoundTripOfTheDemoSentence) {
     EXPECT_EQ(back[i].frame, v[i].frame);
   }
   EXPECT_THROW(im::load_syllables(t.path() / "missing.txt"), im::InputError);
+}
+
+TEST(Syllables, PhonemesPausesAndPhonemeErrors) {
+  const auto s = im::parse_syllable_file("te: 1\nstrɛŋθ: 3\n_: 9\nTH.e: 12\n", "s.txt", 20);
+  ASSERT_EQ(s.size(), 4u);
+  EXPECT_EQ(s[0].phonemes.size(), 2u);
+  EXPECT_EQ(s[1].phonemes.size(), 6u);
+  EXPECT_EQ(im::phon::ascii_spelling(s[1].phonemes), "strength");
+  EXPECT_TRUE(s[2].pause);
+  EXPECT_TRUE(s[2].phonemes.empty());
+  EXPECT_EQ(im::phon::ascii_spelling(s[3].phonemes), "the");
+  EXPECT_EQ(s[3].line, 4);
+  // Unknown phoneme: the column of the phoneme (characters, not bytes).
+  expect_error("te: 5\n  θeq: 9\n", "2:5", "unknown phoneme \"q\" in syllable \"θeq\"");
+  expect_error("xe: 5\n", "1:1", "unknown phoneme \"x\"");
+  expect_error("te: 5\nte€: 9\n", "2:3", "expected phonemes");
+  // A syllable of marks only is empty.
+  expect_error("ˈ: 5\n", "1:1", "empty syllable");
+  expect_error("te: 5\n..: 9\n", "2:1", "empty syllable");
+  // Phoneme errors come before frame errors on the same line.
+  expect_error("te: 5\nqe: 2\n", "2:1", "unknown phoneme");
+  // The old API checks the same.
+  EXPECT_THROW(im::parse_syllables("qe: 1\n", "s.txt"), im::InputError);
+}
+
+TEST(Syllables, LinesFromElsewhere) {
+  std::vector<im::SyllableLine> v = {{"te", 3, 7}, {"je", 9, 8}};
+  const auto s = im::parse_syllable_lines(v, "g.TextGrid", 20);
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_EQ(s[1].line, 8);
+  auto err = [&](std::vector<im::SyllableLine> w, int frames, const std::string& start, const std::string& part) {
+    try {
+      im::parse_syllable_lines(w, "g.TextGrid", frames);
+      ADD_FAILURE() << start;
+    } catch (const im::InputError& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind(start, 0), 0u) << m;
+      EXPECT_NE(m.find(part), std::string::npos) << m;
+    }
+  };
+  err({{"te", 3, 7}, {"qe", 9, 8}}, 0, "g.TextGrid:8: syllable \"qe\"", "unknown phoneme \"q\" at character 1");
+  err({{"te", 3, 0}, {"je", 2, 0}}, 0, "g.TextGrid: syllable 2:", "must ascend");
+  err({{"te", 30, 4}}, 20, "g.TextGrid:4:", "past the animation's end");
+  err({{"te", -1, 4}}, 20, "g.TextGrid:4:", "negative");
 }

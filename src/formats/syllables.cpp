@@ -41,8 +41,8 @@ std::string at(const std::string& name, int line, int col, const std::string& ms
 
 }  // namespace
 
-std::vector<SyllableLine> parse_syllables(const std::string& text, const std::string& name, int frames) {
-  std::vector<SyllableLine> out;
+std::vector<phon::ParsedSyllable> parse_syllable_file(const std::string& text, const std::string& name, int frames) {
+  std::vector<phon::ParsedSyllable> out;
   size_t pos = 0;
   int line_no = 0;
   // A UTF-8 byte-order mark at the very start is tolerated.
@@ -80,6 +80,22 @@ std::vector<SyllableLine> parse_syllables(const std::string& text, const std::st
     if (syl.find_first_of(" \t") != std::string::npos)
       throw InputError(at(name, line_no, col_of(b + syl.find_first_of(" \t")),
                           "a syllable has no spaces (expected one syllable per line, e.g. \"te: 79\")"));
+    phon::ParsedSyllable ps;
+    if (syl == phon::kPauseText) {
+      ps.pause = true;
+    } else {
+      phon::PhonemeParse pp = phon::parse_syllable_phonemes(syl);
+      if (!pp.ok)
+        throw InputError(at(name, line_no, col_of(b + pp.error_byte),
+                            "unknown phoneme \"" + pp.error_text + "\" in syllable \"" + syl + "\" (" +
+                                std::string(phon::expected_phonemes_hint()) + ")"));
+      if (pp.phonemes.empty())
+        throw InputError(at(name, line_no, col_of(b),
+                            "empty syllable \"" + syl + "\": marks only, no phonemes (" +
+                                std::string(phon::expected_phonemes_hint()) + ")"));
+      ps.phonemes = std::move(pp.phonemes);
+      ps.offsets = std::move(pp.offsets);
+    }
     size_t f = body.find_first_not_of(" \t", colon + 1);
     if (f == std::string::npos)
       throw InputError(at(name, line_no, col_of(colon + 1), "missing frame number after ':'"));
@@ -105,12 +121,22 @@ std::vector<SyllableLine> parse_syllables(const std::string& text, const std::st
                           "frame " + std::to_string(v) + " does not come after the previous syllable's frame " +
                               std::to_string(out.back().frame) + " (line " + std::to_string(out.back().line) +
                               "); frames must ascend"));
-    out.push_back({syl, int(v), line_no});
+    ps.text = syl;
+    ps.frame = int(v);
+    ps.line = line_no;
+    out.push_back(std::move(ps));
   }
   return out;
 }
 
-std::vector<SyllableLine> load_syllables(const fs::path& path, int frames) {
+namespace {
+std::vector<SyllableLine> strip(std::vector<phon::ParsedSyllable>&& v) {
+  std::vector<SyllableLine> out;
+  out.reserve(v.size());
+  for (auto& s : v) out.push_back({std::move(s.text), s.frame, s.line});
+  return out;
+}
+std::string read_syllable_text(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError(where(path.string(), "", "no such file (expected a syllable file)"));
   std::ifstream f(path, std::ios::binary);
@@ -118,7 +144,41 @@ std::vector<SyllableLine> load_syllables(const fs::path& path, int frames) {
   std::ostringstream ss;
   ss << f.rdbuf();
   if (f.bad()) throw InputError(where(path.string(), "", "cannot read file"));
-  return parse_syllables(ss.str(), path.string(), frames);
+  return ss.str();
+}
+}  // namespace
+
+std::vector<SyllableLine> parse_syllables(const std::string& text, const std::string& name, int frames) {
+  return strip(parse_syllable_file(text, name, frames));
+}
+
+std::vector<phon::ParsedSyllable> load_syllable_file(const fs::path& path, int frames) {
+  return parse_syllable_file(read_syllable_text(path), path.string(), frames);
+}
+
+std::vector<phon::ParsedSyllable> parse_syllable_lines(const std::vector<SyllableLine>& lines,
+                                                       const std::string& name, int frames) {
+  std::vector<phon::ParsedSyllable> out;
+  out.reserve(lines.size());
+  for (size_t k = 0; k < lines.size(); ++k) {
+    const SyllableLine& l = lines[k];
+    const std::string ctx =
+        l.line > 0 ? name + ":" + std::to_string(l.line) : name + ": syllable " + std::to_string(k + 1);
+    phon::ParsedSyllable s = phon::make_syllable(l.text, l.frame, l.line, ctx);
+    if (l.frame < 0) throw InputError(ctx + ": negative frame " + std::to_string(l.frame) + " (frames count from 0)");
+    if (frames > 0 && l.frame >= frames)
+      throw InputError(ctx + ": frame " + std::to_string(l.frame) + " is past the animation's end (" +
+                       std::to_string(frames) + " frames: 0.." + std::to_string(frames - 1) + ")");
+    if (!out.empty() && l.frame <= out.back().frame)
+      throw InputError(ctx + ": frame " + std::to_string(l.frame) + " does not come after the previous syllable's frame " +
+                       std::to_string(out.back().frame) + "; frames must ascend");
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+std::vector<SyllableLine> load_syllables(const fs::path& path, int frames) {
+  return strip(load_syllable_file(path, frames));
 }
 
 void write_syllables(const fs::path& path, const std::vector<SyllableLine>& s, const std::string& header_comment) {

@@ -1,12 +1,14 @@
 // The syllable file (method.md "Inputs" 3; docs/formats.md): one syllable per
 // line, "TEXT: FRAME" (the syllable TEXT starts at animation frame FRAME),
 // frames strictly ascending; '#' starts a comment; blank lines are ignored.
-// This reader checks the file's form; what the syllable TEXT means (its
-// phonemes) is the phonetics planner's business (issue 4).
+// The reader checks the file's form and each syllable's phonemes
+// (phonetics/phonemes.h: IPA or ASCII spelling; "_" is a pause).
 #pragma once
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include "phonetics/phonemes.h"
 
 namespace im {
 
@@ -17,12 +19,26 @@ struct SyllableLine {
 };
 
 // Parses the text of a syllable file. `name` is used in messages; every
-// error is one line "NAME:LINE:COL: what was expected" (InputError).
-// `frames` > 0: a frame >= frames (past the animation's end) is an error.
+// error is one line "NAME:LINE:COL: what was expected" (InputError):
+// a missing ':', an empty syllable, a space inside it, an unknown phoneme
+// (COL = the phoneme's column), a syllable of marks only, a missing,
+// negative, non-numeric or too large frame, a frame not after the previous
+// one, a frame >= `frames` when `frames` > 0 (past the animation's end),
+// invalid UTF-8 (COL = the bad byte's column).
+std::vector<phon::ParsedSyllable> parse_syllable_file(const std::string& text, const std::string& name,
+                                                      int frames = 0);
+// The same checks; the lines without their phonemes.
 std::vector<SyllableLine> parse_syllables(const std::string& text, const std::string& name, int frames = 0);
 
 // Reads and parses a file (InputError when missing or unreadable).
+std::vector<phon::ParsedSyllable> load_syllable_file(const std::filesystem::path& path, int frames = 0);
 std::vector<SyllableLine> load_syllables(const std::filesystem::path& path, int frames = 0);
+
+// Tokenises syllables made elsewhere (TextGrid, flite): the same phoneme,
+// order and range checks as the file reader, errors "NAME:LINE: ..." (LINE =
+// SyllableLine::line; "NAME: syllable K: ..." when line is 0).
+std::vector<phon::ParsedSyllable> parse_syllable_lines(const std::vector<SyllableLine>& lines,
+                                                       const std::string& name, int frames = 0);
 
 // Writes the paper's format, "te: 79" per line, temp-then-rename.
 void write_syllables(const std::filesystem::path& path, const std::vector<SyllableLine>& s,
