@@ -1,0 +1,521 @@
+#include "phonetics/planner.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "core/error.h"
+#include "tonguedb/tongue_db.h"
+
+namespace im::phon {
+
+namespace {
+
+Pattern core_pattern(bool has_consonant, Phoneme c, Phoneme v) {
+  const bool vv = is_visible(v);
+  if (!has_consonant) return vv ? Pattern::kAe : Pattern::kD;
+  const bool cv = is_visible(c);
+  const Place pl = place_of(c);
+  if (cv) {
+    const int k = pl == Place::kDental ? 0 : pl == Place::kAlveolar ? 1 : pl == Place::kPalatoAlveolar ? 2 : 3;
+    static constexpr Pattern kA[] = {Pattern::kAthe, Pattern::kAte, Pattern::kAre, Pattern::kAje};
+    static constexpr Pattern kB[] = {Pattern::kBtha, Pattern::kBta, Pattern::kBra, Pattern::kBja};
+    return vv ? kA[k] : kB[k];
+  }
+  if (!vv) return Pattern::kD;
+  switch (pl) {
+    case Place::kLabioDental: return Pattern::kCfe;
+    case Place::kVelar: return Pattern::kCke;
+    case Place::kGlottal: return Pattern::kChe;
+    default: return Pattern::kCpe;  // bilabial, w
+  }
+}
+
+struct Seg {
+  int begin, end;  // phonemes [begin, end)
+  Pattern pattern;
+};
+
+// Rule 2-3: the units of one syllable, as phoneme ranges with patterns.
+void split_units(const std::vector<Phoneme>& p, std::vector<Seg>& out) {
+  out.clear();
+  const int n = int(p.size());
+  auto push = [&](int b, int e, Pattern pat) {
+    if (b >= e) return;
+    if (pat == Pattern::kD && !out.empty() && out.back().pattern == Pattern::kD) {
+      out.back().end = e;  // merge invisible runs
+      return;
+    }
+    out.push_back({b, e, pat});
+  };
+  int pos = 0;  // phonemes before pos are placed
+  for (int i = 0; i < n; ++i) {
+    if (!is_vowel(p[i]) || (i > 0 && is_vowel(p[i - 1]))) continue;  // i starts a vowel run
+    const bool hc = i > pos && !is_vowel(p[i - 1]);
+    const int cb = hc ? i - 1 : i;
+    push(pos, cb, Pattern::kD);
+    push(cb, i + 1, core_pattern(hc, hc ? p[i - 1] : p[i], p[i]));
+    pos = i + 1;
+  }
+  push(pos, n, Pattern::kD);
+}
+
+std::string unit_text(const ParsedSyllable& s, int b, int e) {
+  const int n = int(s.phonemes.size());
+  if (s.offsets.size() == s.phonemes.size()) {
+    const size_t from = b == 0 ? 0 : s.offsets[size_t(b)];
+    const size_t to = e >= n ? s.text.size() : s.offsets[size_t(e)];
+    return s.text.substr(from, to - from);
+  }
+  return ascii_spelling(std::span<const Phoneme>(s.phonemes).subspan(size_t(b), size_t(e - b)));
+}
+
+bool ends_vis(Pattern p) { return ends_visible(pattern_class(p)); }
+bool starts_vis(Pattern p) { return starts_visible(pattern_class(p)); }
+
+void append_json_string(std::string& o, std::string_view s) {
+  o += '"';
+  for (char ch : s) {
+    const unsigned char c = static_cast<unsigned char>(ch);
+    if (c == '"') o += "\\\"";
+    else if (c == '\\') o += "\\\\";
+    else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      o += buf;
+    } else o += ch;
+  }
+  o += '"';
+}
+
+}  // namespace
+
+SetShapes uniform_shapes(int in, int peak, int out) {
+  SetShapes s;
+  for (auto& p : s.parts) p = {in, peak, out};
+  return s;
+}
+
+SetShapes shapes_from_db(const TongueDb& db) {
+  SetShapes s;
+  for (const auto& set : db.sets)
+    if (set.combination >= 0 && set.combination < kCombinationCount)
+      s.parts[size_t(set.combination)] = {int(set.in.size()), int(set.peak.size()), int(set.out.size())};
+  return s;
+}
+
+const char* frame_part_name(FramePart p) {
+  switch (p) {
+    case FramePart::kNone: return "none";
+    case FramePart::kIn: return "in";
+    case FramePart::kPeak: return "peak";
+    case FramePart::kOut: return "out";
+  }
+  return "none";
+}
+
+Plan plan_tongue(const std::vector<ParsedSyllable>& syl, int frames, const SetShapes& shapes) {
+  if (frames < 1) throw InputError("plan: the animation has " + std::to_string(frames) + " frames (expected >= 1)");
+  auto where_syl = [&](size_t k) {
+    std::string w = "plan: syllable " + std::to_string(k + 1) + " \"" + syl[k].text + "\"";
+    if (syl[k].line > 0) w += " (line " + std::to_string(syl[k].line) + ")";
+    return w;
+  };
+  for (size_t k = 0; k < syl.size(); ++k) {
+    if (syl[k].frame < 0 || syl[k].frame >= frames)
+      throw InputError(where_syl(k) + ": frame " + std::to_string(syl[k].frame) + " is outside the animation (0.." +
+                       std::to_string(frames - 1) + ")");
+    if (k > 0 && syl[k].frame <= syl[k - 1].frame)
+      throw InputError(where_syl(k) + ": frame " + std::to_string(syl[k].frame) +
+                       " does not come after the previous syllable's frame " + std::to_string(syl[k - 1].frame));
+  }
+
+  Plan plan;
+  plan.frame_count = frames;
+  plan.syllables.reserve(syl.size());
+  plan.units.reserve(syl.size() * 2);
+
+  // Rules 1-4: syllables and units with frames.
+  std::vector<Seg> segs;
+  std::vector<int> unit_frames;
+  for (size_t k = 0; k < syl.size(); ++k) {
+    const ParsedSyllable& s = syl[k];
+    PlanSyllable ps;
+    ps.text = s.text;
+    ps.frame = s.frame;
+    ps.end_frame = k + 1 < syl.size() ? syl[k + 1].frame : frames;
+    ps.line = s.line;
+    ps.pause = s.pause;
+    ps.first_unit = int(plan.units.size());
+    const int L = ps.end_frame - ps.frame;
+    if (s.pause || s.phonemes.empty()) {
+      PlanUnit u;
+      u.text = s.text;
+      u.syllable = int(k);
+      u.first_frame = s.frame;
+      u.end_frame = u.visible_first = u.visible_end = ps.end_frame;
+      u.pause = s.pause;
+      plan.units.push_back(std::move(u));
+    } else {
+      split_units(s.phonemes, segs);
+      const int64_t T = int64_t(s.phonemes.size());
+      unit_frames.assign(segs.size(), 0);
+      int64_t sum_d = 0, vis_ph = 0;
+      for (size_t i = 0; i < segs.size(); ++i) {
+        const int64_t n = segs[i].end - segs[i].begin;
+        if (segs[i].pattern == Pattern::kD) {
+          unit_frames[i] = int(int64_t(L) * n / T);
+          sum_d += unit_frames[i];
+        } else {
+          vis_ph += n;
+        }
+      }
+      if (vis_ph > 0) {
+        const int64_t R = L - sum_d;
+        int64_t cum = 0;
+        for (size_t i = 0; i < segs.size(); ++i) {
+          if (segs[i].pattern == Pattern::kD) continue;
+          const int64_t n = segs[i].end - segs[i].begin;
+          unit_frames[i] = int(R * (cum + n) / vis_ph - R * cum / vis_ph);
+          cum += n;
+        }
+      } else {
+        unit_frames[0] = L;  // all invisible: one merged D unit
+      }
+      int f = s.frame;
+      for (size_t i = 0; i < segs.size(); ++i) {
+        PlanUnit u;
+        u.text = unit_text(s, segs[i].begin, segs[i].end);
+        u.pattern = segs[i].pattern;
+        u.syllable = int(k);
+        u.first_phoneme = segs[i].begin;
+        u.phoneme_count = segs[i].end - segs[i].begin;
+        u.first_frame = f;
+        f += unit_frames[i];
+        u.end_frame = f;
+        const int len = u.end_frame - u.first_frame, half = (len + 1) / 2;
+        switch (pattern_class(u.pattern)) {
+          case TongueClass::A: u.visible_first = u.first_frame, u.visible_end = u.end_frame; break;
+          case TongueClass::B: u.visible_first = u.first_frame, u.visible_end = u.first_frame + half; break;
+          case TongueClass::C: u.visible_first = u.end_frame - half, u.visible_end = u.end_frame; break;
+          case TongueClass::D: u.visible_first = u.visible_end = u.end_frame; break;
+        }
+        if (ps.pattern == Pattern::kD && u.pattern != Pattern::kD) ps.pattern = u.pattern;
+        plan.units.push_back(std::move(u));
+      }
+    }
+    ps.unit_count = int(plan.units.size()) - ps.first_unit;
+    ps.cls = class_letter(pattern_class(ps.pattern));
+    plan.syllables.push_back(std::move(ps));
+  }
+
+  // Rule 5: chains of visible units -> combinations.
+  const auto& units = plan.units;
+  struct Chain {
+    int first, last;  // units
+    bool has_a;
+  };
+  std::vector<Chain> chains;
+  chains.reserve(units.size() / 2 + 1);
+  int prev_live = -1;  // last unit with frames
+  for (int i = 0; i < int(units.size()); ++i) {
+    const PlanUnit& u = units[size_t(i)];
+    if (u.end_frame == u.first_frame) continue;
+    const bool visible = u.pattern != Pattern::kD;
+    if (visible) {
+      const bool is_a = pattern_class(u.pattern) == TongueClass::A;
+      const bool cont = prev_live >= 0 && !chains.empty() && chains.back().last == prev_live &&
+                        ends_vis(units[size_t(prev_live)].pattern) && starts_vis(u.pattern) &&
+                        !(is_a && chains.back().has_a);
+      if (cont) {
+        chains.back().last = i;
+        chains.back().has_a |= is_a;
+      } else {
+        chains.push_back({i, i, is_a});
+      }
+    }
+    prev_live = i;
+  }
+
+  // Pauses (with frames), in order.
+  std::vector<std::pair<int, int>> pauses;
+  for (const PlanUnit& u : units)
+    if (u.pause && u.end_frame > u.first_frame) pauses.emplace_back(u.first_frame, u.end_frame);
+  const int start = syl.empty() ? frames : syl.front().frame;
+
+  plan.combinations.resize(chains.size());
+  // Peaks first.
+  for (size_t k = 0; k < chains.size(); ++k) {
+    PlanCombination& c = plan.combinations[k];
+    c.first_unit = chains[k].first;
+    c.last_unit = chains[k].last;
+    c.peak_first = units[size_t(c.first_unit)].visible_first;
+    c.out_first = units[size_t(c.last_unit)].visible_end;
+  }
+  // Rule 6: stretches between peaks, with pauses in between.
+  size_t q = 0;  // first pause not yet passed
+  for (size_t k = 0; k <= chains.size(); ++k) {
+    // The stretch between chain k-1 (or the start) and chain k (or the end).
+    const int lo = k == 0 ? start : plan.combinations[k - 1].out_first;
+    const int hi = k == chains.size() ? frames : plan.combinations[k].peak_first;
+    while (q < pauses.size() && pauses[q].second <= lo) ++q;
+    int first_pause = -1, last_pause_end = -1;
+    while (q < pauses.size() && pauses[q].first < hi) {
+      if (first_pause < 0) first_pause = pauses[q].first;
+      last_pause_end = pauses[q].second;
+      ++q;
+    }
+    const bool left = k > 0, right = k < chains.size();
+    if (left && right && first_pause < 0) {
+      const int g = hi - lo;
+      plan.combinations[k - 1].end = lo + g / 2;
+      plan.combinations[k].in_first = lo + g / 2;
+    } else {
+      if (left) {
+        const int g = (first_pause < 0 ? hi : first_pause) - lo;
+        plan.combinations[k - 1].end = lo + (g + 1) / 2;
+      }
+      if (right) {
+        const int b = first_pause < 0 ? lo : std::max(lo, last_pause_end);
+        const int g = hi - b;
+        plan.combinations[k].in_first = hi - (g + 1) / 2;
+      }
+    }
+  }
+
+  // Names, terms, and rule 7: the frames.
+  plan.frames.resize(size_t(frames));
+  for (int f = 0; f < frames; ++f) plan.frames[size_t(f)].frame = f;
+  auto join_units = [&](std::vector<int>& idx) {
+    std::string t;
+    for (size_t i = 0; i < idx.size(); ++i) {
+      if (i > 0 && units[size_t(idx[i])].syllable != units[size_t(idx[i - 1])].syllable) t += ' ';
+      t += units[size_t(idx[i])].text;
+    }
+    return t;
+  };
+  std::vector<int> idx;
+  for (size_t k = 0; k < chains.size(); ++k) {
+    PlanCombination& c = plan.combinations[k];
+    const PlanUnit& fu = units[size_t(c.first_unit)];
+    const PlanUnit& lu = units[size_t(c.last_unit)];
+    Pattern ps[3];
+    int np = 0;
+    int a_unit = -1;
+    for (int i = c.first_unit; i <= c.last_unit; ++i)  // (units with 0 frames are not in the chain)
+      if (pattern_class(units[size_t(i)].pattern) == TongueClass::A && units[size_t(i)].end_frame > units[size_t(i)].first_frame)
+        a_unit = i;
+    const bool lead_c = pattern_class(fu.pattern) == TongueClass::C;
+    const bool trail_b = pattern_class(lu.pattern) == TongueClass::B;
+    ps[np++] = lead_c ? fu.pattern : Pattern::kD;
+    if (a_unit >= 0) ps[np++] = units[size_t(a_unit)].pattern;
+    ps[np++] = trail_b ? lu.pattern : Pattern::kD;
+    c.index = combination_index(std::span<const Pattern>(ps, size_t(np)));
+    c.name = std::string(all_combinations()[size_t(c.index)].name);
+
+    // Rule 8: term texts.
+    c.terms.clear();
+    if (lead_c) {
+      c.terms.push_back(fu.text);
+    } else {
+      idx.clear();
+      const int stop = k > 0 ? plan.combinations[k - 1].last_unit : -1;
+      int i = c.first_unit - 1;
+      for (; i > stop && !units[size_t(i)].pause; --i) idx.push_back(i);
+      if (i == stop && stop >= 0 && pattern_class(units[size_t(stop)].pattern) == TongueClass::B) idx.push_back(stop);
+      std::reverse(idx.begin(), idx.end());
+      c.terms.push_back(join_units(idx));
+    }
+    if (a_unit >= 0) c.terms.push_back(units[size_t(a_unit)].text);
+    {
+      idx.clear();
+      if (trail_b) idx.push_back(c.last_unit);
+      const int stop = k + 1 < chains.size() ? plan.combinations[k + 1].first_unit : int(units.size());
+      for (int i = c.last_unit + 1; i < stop && !units[size_t(i)].pause; ++i) idx.push_back(i);
+      c.terms.push_back(join_units(idx));
+    }
+
+    const auto& sh = shapes.parts[size_t(c.index)];
+    static const char* kPartNames[3] = {"in", "peak", "out"};
+    for (int p = 0; p < 3; ++p)
+      if (sh[size_t(p)] < 1)
+        throw InputError("plan: combination " + c.name + " (set c" + std::to_string(1000 + c.index).substr(1) +
+                         ") has no " + kPartNames[p] + " images in the tongue set database (expected >= 1)");
+    const int bounds[4] = {c.in_first, c.peak_first, c.out_first, c.end};
+    int base = 0;
+    for (int p = 0; p < 3; ++p) {
+      const int64_t n = sh[size_t(p)], len = bounds[p + 1] - bounds[p];
+      for (int64_t i = 0; i < len; ++i) {
+        PlanFrame& fr = plan.frames[size_t(bounds[p] + i)];
+        fr.combination = int(k);
+        fr.part_image = int((2 * i + 1) * n / (2 * len));
+        fr.image = base + fr.part_image;
+        fr.part = FramePart(p + 1);
+      }
+      base += int(n);
+    }
+  }
+  return plan;
+}
+
+std::string plan_to_json(const Plan& p) {
+  std::string o;
+  o.reserve(256 + p.syllables.size() * 160 + p.frames.size() * 110);
+  auto num = [&](long long v) { o += std::to_string(v); };
+  o += "{\"frame_count\": ";
+  num(p.frame_count);
+  o += ",\n\"syllables\": [";
+  for (size_t k = 0; k < p.syllables.size(); ++k) {
+    const PlanSyllable& s = p.syllables[k];
+    o += k ? ",\n " : "\n ";
+    o += "{\"text\": ";
+    append_json_string(o, s.text);
+    o += ", \"frame\": ";
+    num(s.frame);
+    o += ", \"end_frame\": ";
+    num(s.end_frame);
+    o += ", \"line\": ";
+    num(s.line);
+    o += ", \"class\": \"";
+    o += s.cls;
+    o += "\", \"pattern\": ";
+    append_json_string(o, pattern_name(s.pattern));
+    if (s.pause) o += ", \"pause\": true";
+    o += ", \"units\": [";
+    for (int i = 0; i < s.unit_count; ++i) {
+      const PlanUnit& u = p.units[size_t(s.first_unit + i)];
+      o += i ? ", " : "";
+      o += "{\"text\": ";
+      append_json_string(o, u.text);
+      o += ", \"pattern\": ";
+      append_json_string(o, pattern_name(u.pattern));
+      o += ", \"first_frame\": ";
+      num(u.first_frame);
+      o += ", \"end_frame\": ";
+      num(u.end_frame);
+      o += "}";
+    }
+    o += "]}";
+  }
+  o += "],\n\"combinations\": [";
+  for (size_t k = 0; k < p.combinations.size(); ++k) {
+    const PlanCombination& c = p.combinations[k];
+    o += k ? ",\n " : "\n ";
+    o += "{\"name\": ";
+    append_json_string(o, c.name);
+    o += ", \"set\": ";
+    num(c.index);
+    o += ", \"first_frame\": ";
+    num(c.first_frame());
+    o += ", \"last_frame\": ";
+    num(c.last_frame());
+    o += ", \"in\": [";
+    num(c.in_first);
+    o += ", ";
+    num(c.peak_first);
+    o += "], \"peak\": [";
+    num(c.peak_first);
+    o += ", ";
+    num(c.out_first);
+    o += "], \"out\": [";
+    num(c.out_first);
+    o += ", ";
+    num(c.end);
+    o += "], \"terms\": [";
+    for (size_t t = 0; t < c.terms.size(); ++t) {
+      if (t) o += ", ";
+      append_json_string(o, c.terms[t]);
+    }
+    o += "]}";
+  }
+  o += "],\n\"frames\": [";
+  for (size_t f = 0; f < p.frames.size(); ++f) {
+    const PlanFrame& fr = p.frames[f];
+    o += f ? ",\n " : "\n ";
+    o += "{\"frame\": ";
+    num(fr.frame);
+    if (fr.combination < 0) {
+      o += ", \"combination\": null, \"combination_no\": null, \"set\": null, \"image\": null, "
+           "\"part_image\": null, \"part\": \"none\"}";
+      continue;
+    }
+    const PlanCombination& c = p.combinations[size_t(fr.combination)];
+    o += ", \"combination\": ";
+    append_json_string(o, c.name);
+    o += ", \"combination_no\": ";
+    num(fr.combination);
+    o += ", \"set\": ";
+    num(c.index);
+    o += ", \"image\": ";
+    num(fr.image);
+    o += ", \"part_image\": ";
+    num(fr.part_image);
+    o += ", \"part\": \"";
+    o += frame_part_name(fr.part);
+    o += "\"}";
+  }
+  o += "]}\n";
+  return o;
+}
+
+std::string plan_to_table(const Plan& p) {
+  std::string o;
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "syllables (%zu), %d frames\n  %5s %6s %6s  %-10s %-5s %-8s units\n",
+                p.syllables.size(), p.frame_count, "line", "frame", "end", "text", "class", "pattern");
+  o += buf;
+  for (const PlanSyllable& s : p.syllables) {
+    std::snprintf(buf, sizeof buf, "  %5d %6d %6d  ", s.line, s.frame, s.end_frame);
+    o += buf;
+    o += s.text;
+    o.append(s.text.size() < 10 ? 10 - s.text.size() : 0, ' ');
+    o += ' ';
+    o += s.cls;
+    o += "     ";
+    const std::string_view pn = pattern_name(s.pattern);
+    o += pn;
+    o.append(pn.size() < 8 ? 8 - pn.size() : 0, ' ');
+    for (int i = 0; i < s.unit_count; ++i) {
+      const PlanUnit& u = p.units[size_t(s.first_unit + i)];
+      std::snprintf(buf, sizeof buf, " %s%s %s [%d,%d)", i ? "+ " : "", u.text.c_str(),
+                    std::string(pattern_name(u.pattern)).c_str(), u.first_frame, u.end_frame);
+      o += buf;
+    }
+    o += '\n';
+  }
+  std::snprintf(buf, sizeof buf, "combinations (%zu)\n  %4s %-18s %4s %11s %11s %11s %11s  terms\n",
+                p.combinations.size(), "#", "name", "set", "frames", "in", "peak", "out");
+  o += buf;
+  for (size_t k = 0; k < p.combinations.size(); ++k) {
+    const PlanCombination& c = p.combinations[k];
+    std::snprintf(buf, sizeof buf, "  %4zu %-18s %4d %5d-%-5d [%4d,%4d) [%4d,%4d) [%4d,%4d)  [", k, c.name.c_str(),
+                  c.index, c.first_frame(), c.last_frame(), c.in_first, c.peak_first, c.peak_first, c.out_first,
+                  c.out_first, c.end);
+    o += buf;
+    for (size_t t = 0; t < c.terms.size(); ++t) {
+      if (t) o += ", ";
+      o += c.terms[t];
+    }
+    o += "]\n";
+  }
+  std::snprintf(buf, sizeof buf, "frames\n  %6s %-18s %5s %s\n", "frame", "combination", "image", "part");
+  o += buf;
+  for (size_t f = 0; f < p.frames.size();) {
+    const PlanFrame& fr = p.frames[f];
+    if (fr.combination < 0) {
+      size_t e = f;
+      while (e < p.frames.size() && p.frames[e].combination < 0) ++e;
+      if (e - f == 1) std::snprintf(buf, sizeof buf, "  %6zu %-18s %5s none\n", f, "-", "-");
+      else std::snprintf(buf, sizeof buf, "  %6zu-%zu %s none\n", f, e - 1, "(no tongue)");
+      o += buf;
+      f = e;
+      continue;
+    }
+    std::snprintf(buf, sizeof buf, "  %6zu %-18s %5d %s %d\n", f, p.combinations[size_t(fr.combination)].name.c_str(),
+                  fr.image, frame_part_name(fr.part), fr.part_image);
+    o += buf;
+    ++f;
+  }
+  return o;
+}
+
+}  // namespace im::phon
