@@ -35,6 +35,8 @@ void bench_poisson(const Options& opt, nlohmann::json& results);
 // Issue 3: make-dataset, db check, db pack, mouth database to the device.
 // `dir`: where to generate (empty: a temporary directory, removed after).
 void bench_dataset(const Options& opt, nlohmann::json& results, const std::string& dir);
+// Issue 4: the tongue planner on a 10-minute script.
+void bench_plan(const Options& opt, nlohmann::json& results);
 // A packed mouth database onto the device (and, when `dir` is given, the
 // same database from its PNG directory, side by side).
 void bench_db_load(const Options& opt, nlohmann::json& results, const std::string& pack, const std::string& dir);

@@ -37,6 +37,8 @@ int main(int argc, char** argv) {
   std::string dl_pack, dl_dir;
   dl->add_option("pack", dl_pack, "Pack file (innermouth db pack)")->required();
   dl->add_option("--dir", dl_dir, "The same database as a directory, timed side by side");
+  auto* pl = app.add_subcommand("plan", "Tongue planner: a 10-minute script (9,000 syllables) planned");
+  common(pl);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -62,6 +64,7 @@ int main(int argc, char** argv) {
     if (*ps) bench::bench_patch_search(opt, doc["results"], peak);
     if (*po) bench::bench_poisson(opt, doc["results"]);
     if (*ds) bench::bench_dataset(opt, doc["results"], ds_dir);
+    if (*pl) bench::bench_plan(opt, doc["results"]);
     if (*dl) bench::bench_db_load(opt, doc["results"], dl_pack, dl_dir);
     if (!json_path.empty()) write_text_atomic(json_path, doc.dump(2) + "\n");
   } catch (const std::exception& e) {

@@ -13,5 +13,6 @@ using Runner = std::function<int()>;
 
 Runner setup_db(CLI::App& app);       // db check, db pack
 Runner setup_dataset(CLI::App& app);  // make-dataset
+Runner setup_plan(CLI::App& app);     // plan
 
 }  // namespace im::cli
