@@ -26,6 +26,16 @@ pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)  # checksums of pac
 # flite (Debian flite1-dev): text -> words -> syllables -> phones with times,
 # for `innermouth plan --text` (timings without a hand-written syllable file).
 find_path(FLITE_INCLUDE_DIR flite/flite.h REQUIRED)
+# pocketsphinx (Debian libpocketsphinx-dev + pocketsphinx-en-us): aligns a real
+# recording to its known text for `innermouth plan --audio WAV --text ...`.
+# (Found by hand: Debian's pocketsphinx.pc names /usr/include/sphinxbase, but
+# the headers are installed under the multiarch include directory.)
+find_path(POCKETSPHINX_INCLUDE_DIR pocketsphinx.h PATH_SUFFIXES pocketsphinx REQUIRED)
+find_path(SPHINXBASE_INCLUDE_DIR sphinxbase/cmd_ln.h PATHS /usr/include/${CMAKE_LIBRARY_ARCHITECTURE} REQUIRED)
+find_library(POCKETSPHINX_LIB pocketsphinx REQUIRED)
+find_library(SPHINXBASE_LIB sphinxbase REQUIRED)
+set(POCKETSPHINX_INCLUDE_DIRS ${POCKETSPHINX_INCLUDE_DIR} ${SPHINXBASE_INCLUDE_DIR} ${SPHINXBASE_INCLUDE_DIR}/sphinxbase)
+set(POCKETSPHINX_LIBRARIES ${POCKETSPHINX_LIB} ${SPHINXBASE_LIB})
 foreach(lib flite_cmu_us_kal flite_usenglish flite_cmulex flite)
   find_library(FLITE_${lib} ${lib} REQUIRED)
   list(APPEND FLITE_LIBRARIES ${FLITE_${lib}})
@@ -64,9 +74,10 @@ file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 list(FILTER CORE_SOURCES EXCLUDE REGEX "/src/cli/")
 add_library(innermouth_core STATIC ${CORE_SOURCES} ${EMBED_CPP})
 target_include_directories(innermouth_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/shaders ${FLITE_INCLUDE_DIR})
+target_include_directories(innermouth_core SYSTEM PRIVATE ${POCKETSPHINX_INCLUDE_DIRS})
 target_link_libraries(innermouth_core
   PUBLIC Vulkan::Vulkan ${OpenCV_LIBS} glm::glm nlohmann_json::nlohmann_json Threads::Threads Eigen3::Eigen OpenImageIO::OpenImageIO
-         TinyGLTF::TinyGLTF PkgConfig::XXHASH ${FLITE_LIBRARIES}
+         TinyGLTF::TinyGLTF PkgConfig::XXHASH ${POCKETSPHINX_LIBRARIES} ${FLITE_LIBRARIES}
   PRIVATE innermouth_warnings)
 # The fast CPU reference picks AVX2 at run time (function multiversioning), so
 # the binaries run on any x86-64; INNERMOUTH_NATIVE tunes everything for this CPU.

@@ -14,7 +14,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libdlib19.1 libdlib-data
   libxxhash-dev
-  flite1-dev pocketsphinx-testdata
+  flite1-dev pocketsphinx-testdata libpocketsphinx-dev pocketsphinx-en-us
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
