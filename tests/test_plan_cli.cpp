@@ -103,6 +103,24 @@ TEST_F(PlanCli, LibriVoxTranscriptRoundTrip) {
   EXPECT_EQ(from_file.at("frames"), from_text.at("frames"));
 }
 
+TEST_F(PlanCli, ARealRecordingAlignedWithPocketsphinx) {
+  const std::string wav =
+      "/usr/share/pocketsphinx/test/data/librivox/sense_and_sensibility_01_austen_64kb-0880.wav";
+  ASSERT_TRUE(fs::exists(wav)) << "pocketsphinx-testdata is not installed (tools/setup.sh installs it)";
+  auto r = run("plan --audio " + wav + " --text \"he was not an ill disposed young man\" --frames 90 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  check_schedule(j, 90);
+  ASSERT_EQ(j.at("syllables").size(), 9u);  // he was not an ill dis posed young man
+  // The recording is 3.0 s: every syllable starts inside it.
+  for (const auto& s : j["syllables"]) EXPECT_LT(int(s.at("frame")), 90);
+  r = run("plan --audio " + wav);  // --audio needs the words said
+  EXPECT_EQ(r.code, 2) << r.err;
+  r = run("plan --audio " + tmp("nothing.wav").string() + " --text \"hello\"");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("nothing.wav"), std::string::npos) << r.err;
+}
+
 TEST_F(PlanCli, ErrorsNameTheLineAndColumnAndExitCodesMeanSomething) {
   std::ofstream(tmp("bad.txt")) << "te: 5\nqe: 9\n";
   auto r = run("plan --syllables " + tmp("bad.txt").string());

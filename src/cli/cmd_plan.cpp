@@ -9,6 +9,7 @@
 #include "core/image.h"
 #include "formats/syllables.h"
 #include "pack/databases.h"
+#include "phonetics/align.h"
 #include "phonetics/combinations.h"
 #include "phonetics/flite_timing.h"
 #include "phonetics/planner.h"
@@ -18,7 +19,7 @@ namespace im::cli {
 
 Runner setup_plan(CLI::App& app) {
   struct Args {
-    std::string syllables, textgrid, text, tier, tongue_db, out, write_syllables;
+    std::string syllables, textgrid, text, audio, tier, tongue_db, out, write_syllables;
     double fps = 30.0;
     int frames = 0;
     bool json = false, list = false;
@@ -31,9 +32,13 @@ Runner setup_plan(CLI::App& app) {
   src->add_option("--syllables", a->syllables, "Syllable file, one \"te: 79\" per line (docs/formats.md)");
   src->add_option("--textgrid", a->textgrid, "Praat TextGrid with a phone tier (Montreal Forced Aligner output; "
                                              "ARPAbet or IPA)");
-  src->add_option("--text", a->text, "Plain text, timed by flite's synthetic voice (cmu_us_kal)");
+  src->add_option("--text", a->text, "Plain text, timed by flite's synthetic voice (cmu_us_kal), or with --audio the "
+                                     "words said in the recording");
   src->add_flag("--list-combinations", a->list, "Print the 149 combination names, one per line, and exit");
   src->require_option(1);
+  c->add_option("--audio", a->audio, "A recording (WAV, 16-bit PCM) of --text: pocketsphinx aligns its words, "
+                                     "flite splits them into syllables")
+      ->needs(c->get_option_group("timings")->get_option("--text"));
   c->add_option("--tier", a->tier, "TextGrid phone tier name (default: \"phones\", else the only interval tier)");
   c->add_option("--fps", a->fps, "Animation frame rate, for --textgrid and --text (seconds -> frames)")
       ->capture_default_str()
@@ -72,6 +77,9 @@ Runner setup_plan(CLI::App& app) {
       if (!a->textgrid.empty()) {
         name = a->textgrid;
         lines = phon::syllables_from_textgrid(a->textgrid, a->fps, nullptr, a->tier);
+      } else if (!a->audio.empty()) {
+        name = a->audio;
+        lines = phon::syllables_from_audio(a->audio, a->text, a->fps);
       } else {
         name = "--text";
         lines = phon::syllables_from_text(a->text, a->fps);

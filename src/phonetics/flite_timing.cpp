@@ -9,37 +9,17 @@ extern "C" {
 #include <flite/flite.h>
 #include <flite/cst_synth.h>
 #include <flite/cst_utt_utils.h>
-cst_voice* register_cmu_us_kal(const char* voxdir);
 }
 
 #include "core/error.h"
+#include "phonetics/flite_voice.h"
 #include "phonetics/textgrid.h"
 
 namespace im::phon {
 namespace {
 
-std::once_flag g_once;
-cst_voice* g_voice = nullptr;
-std::mutex g_mutex;
 
-// flite's text synthesis method (synth.c, synth_method_text) up to the
-// duration model: segment times without the waveform.
-const cst_synth_module kToDurations[] = {
-    {"tokenizer_func", default_tokenization},
-    {"textanalysis_func", default_textanalysis},
-    {"pos_tagger_func", default_pos_tagger},
-    {"phrasing_func", default_phrasing},
-    {"lexical_insertion_func", default_lexical_insertion},
-    {"pause_insertion_func", default_pause_insertion},
-    {"intonation_func", cart_intonation},
-    {"postlex_func", nullptr},
-    {"duration_model_func", cart_duration},
-    {nullptr, nullptr},
-};
 
-struct UttDeleter {
-  void operator()(cst_utterance* u) const { delete_utterance(u); }
-};
 
 }  // namespace
 
@@ -51,18 +31,12 @@ std::vector<SyllableLine> syllables_from_text(const std::string& text, double fp
     throw InputError(where("--text", "", "empty text; expected words to say"));
   if (text.find('\0') != std::string::npos)
     throw InputError(where("--text", "", "text contains a NUL byte"));
-  std::call_once(g_once, [] {
-    flite_init();
-    g_voice = register_cmu_us_kal(nullptr);
-  });
-  if (!g_voice) throw InputError(where("--text", "", "flite: cannot load the cmu_us_kal voice"));
+  if (!flite_voice()) throw InputError(where("--text", "", "flite: cannot load the cmu_us_kal voice"));
 
   std::vector<SyllableLine> out;
-  std::lock_guard<std::mutex> lock(g_mutex);
-  std::unique_ptr<cst_utterance, UttDeleter> utt(new_utterance());
-  utt_set_input_text(utt.get(), text.c_str());
-  utt_init(utt.get(), g_voice);
-  if (!apply_synth_method(utt.get(), kToDurations))
+  std::lock_guard<std::mutex> lock(flite_mutex());
+  std::unique_ptr<cst_utterance, UttDeleter> utt = flite_to_durations(text.c_str());
+  if (!utt)
     throw InputError(where("--text", "", "flite could not analyse the text"));
   cst_relation* words = utt_relation(utt.get(), "Word");
   for (cst_item* w = words ? relation_head(words) : nullptr; w; w = item_next(w)) {
