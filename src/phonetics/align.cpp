@@ -19,6 +19,7 @@ extern "C" {
 #include <sphinxbase/fsg_model.h>
 
 #include "core/error.h"
+#include "phonetics/flite_timing.h"
 #include "phonetics/flite_voice.h"
 #include "phonetics/textgrid.h"
 
@@ -74,86 +75,6 @@ std::vector<std::int16_t> resample(const std::vector<float>& in, int rate) {
 
 
 
-struct FliteSyl {
-  std::string text;  // project ASCII spelling
-  double begin_s = 0.0;
-};
-struct FliteWord {
-  std::string word;    // lowercased flite word name
-  std::string phones;  // "HH IY" (the dictionary's phone set), for words missing from the dictionary
-  std::vector<FliteSyl> syls;
-  double begin_s = 0.0, end_s = 0.0;
-};
-
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-std::string upper(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  return s;
-}
-
-// flite phone -> the en-us model's phone: the same ARPAbet, uppercase;
-// flite's letter-to-sound rules also give "ax" (schwa), which the model
-// spells AH.
-std::string to_dict_phone(const char* flite_phone) {
-  std::string p = upper(flite_phone);
-  if (p == "AX") p = "AH";
-  return p;
-}
-
-// The words of `text` with their syllables, walking flite's Word ->
-// SylStructure -> syllable -> phone relations the way flite_timing does.
-std::vector<FliteWord> flite_words(const std::string& text) {
-  if (text.find_first_not_of(" \t\r\n") == std::string::npos)
-    throw InputError(where("--text", "", "empty text; expected the words said in the recording"));
-  if (text.find('\0') != std::string::npos) throw InputError(where("--text", "", "text contains a NUL byte"));
-  if (!flite_voice()) throw InputError(where("--text", "", "flite: cannot load the cmu_us_kal voice"));
-  std::vector<FliteWord> out;
-  std::lock_guard<std::mutex> lock(flite_mutex());
-  std::unique_ptr<cst_utterance, UttDeleter> utt = flite_to_durations(text.c_str());
-  if (!utt)
-    throw InputError(where("--text", "", "flite could not analyse the text"));
-  cst_relation* words = utt_relation(utt.get(), "Word");
-  for (cst_item* w = words ? relation_head(words) : nullptr; w; w = item_next(w)) {
-    FliteWord fw;
-    const char* wn = item_feat_string(w, "name");
-    fw.word = lower(wn ? wn : "");
-    cst_item* ws = item_as(w, "SylStructure");
-    bool first = true;
-    for (cst_item* syl = ws ? item_daughter(ws) : nullptr; syl; syl = item_next(syl)) {
-      FliteSyl s;
-      double begin = -1.0;
-      for (cst_item* ph = item_daughter(syl); ph; ph = item_next(ph)) {
-        const char* name = item_feat_string(ph, "name");
-        auto m = map_phone(name ? name : "");
-        if (!m)
-          throw InputError(where("--text", "", std::string("flite phone \"") + (name ? name : "") +
-                                                   "\" has no ASCII spelling"));
-        if (m->kind == PhoneKind::Silence) continue;
-        if (begin < 0.0) {
-          cst_item* seg = item_as(ph, "Segment");
-          cst_item* prev = seg ? item_prev(seg) : nullptr;
-          begin = prev ? item_feat_float(prev, "end") : 0.0;
-        }
-        append_phone(s.text, m->ascii);
-        if (!fw.phones.empty()) fw.phones += ' ';
-        fw.phones += to_dict_phone(name);
-        fw.end_s = item_feat_float(ph, "end");
-      }
-      if (s.text.empty()) continue;
-      s.begin_s = begin;
-      if (first) fw.begin_s = begin;
-      first = false;
-      fw.syls.push_back(std::move(s));
-    }
-    if (fw.syls.empty() || fw.word.empty()) continue;
-    out.push_back(std::move(fw));
-  }
-  if (out.empty()) throw InputError(where("--text", "", "no words in the text; expected words to say"));
-  return out;
-}
 
 // -------------------------------------------------------- pocketsphinx ------
 
@@ -176,9 +97,13 @@ void init_ps() {
                  "; install pocketsphinx-en-us or set INNERMOUTH_PS_MODEL_DIR)";
     return;
   }
-  // The config is owned by the decoder (ps_init retains it).
+  // The config is owned by the decoder (ps_init retains it). -remove_silence
+  // no: pocketsphinx's voice activity detector drops leading silence from the
+  // frames it counts, and it did so only from the second utterance a decoder
+  // saw, so word times came out 0.15 s early on every call after the first.
+  // Aligning needs the recording's own clock, so every frame is kept.
   cmd_ln_t* config = cmd_ln_init(nullptr, ps_args(), TRUE, "-hmm", hmm.c_str(), "-dict", dict.c_str(), "-logfn",
-                                 "/dev/null", "-samprate", "16000", nullptr);
+                                 "/dev/null", "-samprate", "16000", "-remove_silence", "no", nullptr);
   if (!config) {
     g_ps_error = "pocketsphinx: bad configuration";
     return;
@@ -339,7 +264,7 @@ std::vector<SyllableLine> syllables_from_audio(const std::filesystem::path& wav,
   for (size_t k = 0; k < words.size(); ++k) {
     const FliteWord& w = words[k];
     const double span = w.end_s - w.begin_s;
-    for (const FliteSyl& s : w.syls) {
+    for (const FliteSyllable& s : w.syls) {
       const double r = span > 0.0 ? std::clamp((s.begin_s - w.begin_s) / span, 0.0, 1.0) : 0.0;
       const double t = spans[k].start_s + r * (spans[k].end_s - spans[k].start_s);
       const double f = std::round(t * fps);

@@ -30,4 +30,22 @@ namespace im::phon {
 // fps <= 0 -> "--fps: ..."; start_s < 0 -> "--start: ...".
 std::vector<SyllableLine> syllables_from_text(const std::string& text, double fps, double start_s = 0.0);
 
+// flite's analysis of `text` down to words: each word (lowercased, as flite
+// normalised it: numbers and abbreviations expanded) with its syllables (the
+// ASCII spelling, start times) and its phones in the CMU dictionary's
+// upper-case ARPAbet (flite's "ax" written AH), for the audio alignment.
+// InputError "--text: ..." for empty text or text without words.
+struct FliteSyllable {
+  std::string text;  // project ASCII spelling
+  double begin_s = 0.0;
+};
+struct FliteWord {
+  std::string word;    // lowercased flite word name
+  std::string phones;  // "HH IY" (the dictionary's phone set), for words missing from the dictionary
+  std::vector<FliteSyllable> syls;
+  double begin_s = 0.0, end_s = 0.0;
+};
+
+std::vector<FliteWord> flite_words(const std::string& text);
+
 }  // namespace im::phon

@@ -4,6 +4,7 @@
 #include <array>
 
 #include "core/error.h"
+#include "core/utf8.h"
 
 namespace im::phon {
 
@@ -117,26 +118,6 @@ const Table& table() {
   return t;
 }
 
-// Length of a valid UTF-8 sequence at s[i] and its code point; 0 if invalid.
-size_t decode(std::string_view s, size_t i, uint32_t& cp) {
-  const unsigned char c = static_cast<unsigned char>(s[i]);
-  if (c < 0x80) { cp = c; return 1; }
-  size_t n;
-  if ((c & 0xE0) == 0xC0) { n = 2; cp = c & 0x1F; }
-  else if ((c & 0xF0) == 0xE0) { n = 3; cp = c & 0x0F; }
-  else if ((c & 0xF8) == 0xF0) { n = 4; cp = c & 0x07; }
-  else return 0;
-  if (i + n > s.size()) return 0;
-  for (size_t k = 1; k < n; ++k) {
-    const unsigned char d = static_cast<unsigned char>(s[i + k]);
-    if ((d & 0xC0) != 0x80) return 0;
-    cp = (cp << 6) | (d & 0x3F);
-  }
-  if ((n == 2 && cp < 0x80) || (n == 3 && cp < 0x800) || (n == 4 && cp < 0x10000) || cp > 0x10FFFF ||
-      (cp >= 0xD800 && cp <= 0xDFFF))
-    return 0;
-  return n;
-}
 
 bool ignorable(uint32_t cp) {
   return cp == '.' || cp == 0x02C8 || cp == 0x02CC || cp == 0x02D0 || cp == 0x02D1 || cp == 0x02B0 ||
@@ -176,7 +157,7 @@ PhonemeParse parse_syllable_phonemes(std::string_view text) {
   int col = 1;
   for (size_t i = 0; i < s.size(); ++col) {
     uint32_t cp = 0;
-    const size_t n = decode(s, i, cp);
+    const size_t n = utf8_decode(s, i, cp);
     if (n == 0) {
       static const char* hex = "0123456789ABCDEF";
       const unsigned char c = static_cast<unsigned char>(s[i]);
@@ -213,7 +194,7 @@ PhonemeParse parse_syllable_phonemes(std::string_view text) {
     // advances the column by each of them.
     for (size_t k = i + n; k < i + best->text.size();) {
       uint32_t c2;
-      k += std::max<size_t>(1, decode(s, k, c2));
+      k += std::max<size_t>(1, utf8_decode(s, k, c2));
       ++col;
     }
     i += best->text.size();
