@@ -97,8 +97,10 @@ TEST_F(DatasetTest, EveryLoaderReadsItBack) {
   const Animation from_extras = load_animation(a("animation.glb"), "");
   EXPECT_EQ(from_extras.frames(), synth::kFrames);
   const auto syl = load_syllables(a("syllables.txt"), anim.frames());
-  ASSERT_EQ(syl.size(), synth::demo_sentence().size());
+  ASSERT_EQ(syl.size(), synth::demo_sentence().size() + 1);
   EXPECT_EQ(syl[1].text, "te");
+  EXPECT_EQ(syl.back().text, "_");  // the pause where the speech ends
+  EXPECT_EQ(syl.back().frame, synth::kSentenceEnd);
   const TeethInput teeth = load_teeth(a("teeth.png"), a("teeth-landmarks.json"));
   EXPECT_EQ(teeth.points.size(), 68u);
   const Rgba8Image wall = load_wall(a("wall.png"));

@@ -20,6 +20,10 @@
 #include "example/dlib_example.h"
 #include "mouthdb/mouth_db.h"
 #include "synth/dataset.h"
+#include "synth/sentence.h"
+#include "formats/syllables.h"
+#include "phonetics/planner.h"
+#include "tonguedb/tongue_db.h"
 #include "vk/check.h"
 #include "vk/context.h"
 
@@ -179,7 +183,7 @@ int main(int argc, char** argv) {
   std::string demo_out = "out/demo";
   DetailArgs demo_args;
   auto* demo = app.add_subcommand("demo", "The main job on the embedded defaults: generate the synthetic speaker "
-                                          "(DIR/dataset, as make-dataset; see DIR/dataset/contact.png), build the real "
+                                          "(DIR/dataset, as make-dataset; see DIR/dataset/contact.png) and its tongue schedule (DIR/plan.json), build the real "
                                           "dlib example and run `detail` on it (result.png, before-after.png, nnf.csv)");
   demo->add_option("--out", demo_out, "Output directory")->capture_default_str();
   demo->add_option("--device", demo_args.device, "Vulkan device: name substring or index");
@@ -224,6 +228,16 @@ int main(int argc, char** argv) {
       });
       std::fprintf(stderr, "innermouth: synthetic speaker in %s (%.1f s); look at %s\n", dopt.out.c_str(),
                    rep.seconds_total, (dopt.out / "contact.png").c_str());
+      // Its tongue schedule (paper 5.2), from its syllables and tongue database.
+      {
+        const auto syl = load_syllable_file(dopt.out / "syllables.txt", synth::kFrames);
+        const phon::Plan plan =
+            phon::plan_tongue(syl, synth::kFrames, phon::shapes_from_db(load_tongue_db(dopt.out / "tongue-db")));
+        write_text_atomic(dir / "plan.json", phon::plan_to_json(plan));
+        std::string names;
+        for (const auto& c : plan.combinations) names += (names.empty() ? "" : ", ") + c.name;
+        std::fprintf(stderr, "innermouth: tongue schedule %s (%s)\n", (dir / "plan.json").c_str(), names.c_str());
+      }
       demo_args.input = (dir / "query.png").string();
       demo_args.mask = (dir / "mask.png").string();
       demo_args.db = (dir / "mouth-db").string();

@@ -201,6 +201,7 @@ DatasetReport make_dataset(const DatasetOptions& o, const DatasetProgress& progr
   {
     std::vector<SyllableLine> v;
     for (const auto& s : sentence) v.push_back({s.text, s.frame, 0});
+    v.push_back({"_", kSentenceEnd, 0});  // the speech ends (a pause) before the animation does
     write_syllables(stage / "syllables.txt", v,
                     "\"I take a yellow book and\" [ai teik a jelou buk end], " + std::to_string(kFps) +
                         " fps, " + std::to_string(kFrames) + " frames (synthetic speaker)");
