@@ -1,0 +1,518 @@
+#include "raster/raster.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include "vk/check.h"
+#include "vk/context.h"
+#include "vk/shaders.h"
+
+namespace im::raster {
+
+using vk::VulkanError;
+
+static constexpr uint32_t kSetsPerPool = 64;
+static constexpr VkFormat kColourFormat = VK_FORMAT_R8G8B8A8_UNORM;
+static constexpr VkFormat kIdFormat = VK_FORMAT_R32_UINT;
+
+Mesh make_quad(float x0, float y0, float x1, float y1, float z) {
+  Mesh m;
+  m.positions = {{x0, y0, z}, {x1, y0, z}, {x1, y1, z}, {x0, y1, z}};
+  m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  m.indices = {0, 1, 2, 0, 2, 3};
+  return m;
+}
+
+static VkFormat pick_depth_format(const vk::Context& ctx) {
+  const VkFormatFeatureFlags need =
+      VK_FORMAT_FEATURE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_FORMAT_FEATURE_TRANSFER_SRC_BIT;
+  for (VkFormat f : {VK_FORMAT_D32_SFLOAT, VK_FORMAT_D32_SFLOAT_S8_UINT, VK_FORMAT_X8_D24_UNORM_PACK32,
+                     VK_FORMAT_D24_UNORM_S8_UINT, VK_FORMAT_D16_UNORM}) {
+    VkFormatProperties fp;
+    vkGetPhysicalDeviceFormatProperties(ctx.physical(), f, &fp);
+    if ((fp.optimalTilingFeatures & need) == need) return f;
+  }
+  throw VulkanError("Vulkan: no depth format usable as an attachment and copy source");
+}
+
+static VkShaderModule make_module(VkDevice d, const char* name) {
+  const shaders::Spirv* sp = shaders::find(name);
+  if (!sp) throw VulkanError(std::string("Vulkan: shader '") + name + "' is not embedded in this build");
+  VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+  mi.codeSize = sp->words * 4;
+  mi.pCode = sp->code;
+  VkShaderModule m = VK_NULL_HANDLE;
+  IM_VK_CHECK(vkCreateShaderModule(d, &mi, nullptr, &m));
+  return m;
+}
+
+Renderer::Renderer(const vk::Context& ctx, int width, int height, const RendererOptions& opt)
+    : ctx_(ctx), width_(width), height_(height) {
+  if (width <= 0 || height <= 0) throw VulkanError("raster: target size must be positive");
+  {
+    uint32_t n = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(ctx.physical(), &n, nullptr);
+    std::vector<VkQueueFamilyProperties> q(n);
+    vkGetPhysicalDeviceQueueFamilyProperties(ctx.physical(), &n, q.data());
+    if (ctx.queue_family() >= n || !(q[ctx.queue_family()].queueFlags & VK_QUEUE_GRAPHICS_BIT))
+      throw VulkanError("raster: the device's queue (family " + std::to_string(ctx.queue_family()) +
+                        ") does not support graphics");
+  }
+  VkDevice d = ctx.device();
+  try {
+    depth_format_ = pick_depth_format(ctx);
+    const uint32_t w = uint32_t(width), h = uint32_t(height);
+    colour_ = vk::Image(ctx, w, h, kColourFormat, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT);
+    ids_ = vk::Image(ctx, w, h, kIdFormat, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT);
+    depth_ = vk::Image(ctx, w, h, depth_format_, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT);
+    colour_read_ = vk::Buffer(ctx, colour_.host_bytes(), 0, vk::MemoryUse::Staging);
+    ids_read_ = vk::Buffer(ctx, ids_.host_bytes(), 0, vk::MemoryUse::Staging);
+    depth_read_ = vk::Buffer(ctx, depth_.host_bytes(), 0, vk::MemoryUse::Staging);
+    sampler_ = vk::Sampler(ctx);
+
+    // Render pass: clear everything, keep it, end in TRANSFER_SRC for read-back.
+    VkAttachmentDescription att[3]{};
+    const VkFormat fmts[3] = {kColourFormat, kIdFormat, depth_format_};
+    for (int i = 0; i < 3; ++i) {
+      att[i].format = fmts[i];
+      att[i].samples = VK_SAMPLE_COUNT_1_BIT;
+      att[i].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+      att[i].storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+      att[i].stencilLoadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+      att[i].stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+      att[i].initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+      att[i].finalLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
+    }
+    VkAttachmentReference colour_refs[2] = {{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL},
+                                            {1, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL}};
+    VkAttachmentReference depth_ref{2, VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
+    VkSubpassDescription sub{};
+    sub.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+    sub.colorAttachmentCount = 2;
+    sub.pColorAttachments = colour_refs;
+    sub.pDepthStencilAttachment = &depth_ref;
+    VkSubpassDependency deps[2]{};
+    // Earlier read-back copies (previous frame) before this frame's writes.
+    deps[0].srcSubpass = VK_SUBPASS_EXTERNAL;
+    deps[0].dstSubpass = 0;
+    deps[0].srcStageMask = VK_PIPELINE_STAGE_TRANSFER_BIT;
+    deps[0].srcAccessMask = 0;
+    deps[0].dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT |
+                           VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
+    deps[0].dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT |
+                            VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT;
+    // Attachment writes before the read-back copies.
+    deps[1].srcSubpass = 0;
+    deps[1].dstSubpass = VK_SUBPASS_EXTERNAL;
+    deps[1].srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
+    deps[1].srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+    deps[1].dstStageMask = VK_PIPELINE_STAGE_TRANSFER_BIT;
+    deps[1].dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+    VkRenderPassCreateInfo rp{VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO};
+    rp.attachmentCount = 3;
+    rp.pAttachments = att;
+    rp.subpassCount = 1;
+    rp.pSubpasses = &sub;
+    rp.dependencyCount = 2;
+    rp.pDependencies = deps;
+    IM_VK_CHECK(vkCreateRenderPass(d, &rp, nullptr, &pass_));
+
+    VkImageView views[3] = {colour_.view(), ids_.view(), depth_.view()};
+    VkFramebufferCreateInfo fb{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
+    fb.renderPass = pass_;
+    fb.attachmentCount = 3;
+    fb.pAttachments = views;
+    fb.width = w;
+    fb.height = h;
+    fb.layers = 1;
+    IM_VK_CHECK(vkCreateFramebuffer(d, &fb, nullptr, &framebuffer_));
+
+    VkDescriptorSetLayoutBinding b{0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT,
+                                   nullptr};
+    VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    li.bindingCount = 1;
+    li.pBindings = &b;
+    IM_VK_CHECK(vkCreateDescriptorSetLayout(d, &li, nullptr, &set_layout_));
+    VkPushConstantRange pr{VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(PushConstants)};
+    VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    pli.setLayoutCount = 1;
+    pli.pSetLayouts = &set_layout_;
+    pli.pushConstantRangeCount = 1;
+    pli.pPushConstantRanges = &pr;
+    IM_VK_CHECK(vkCreatePipelineLayout(d, &pli, nullptr, &layout_));
+
+    create_pipeline(opt);
+
+    VkCommandPoolCreateInfo cpi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+    cpi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+    cpi.queueFamilyIndex = ctx.queue_family();
+    IM_VK_CHECK(vkCreateCommandPool(d, &cpi, nullptr, &cmd_pool_));
+    VkCommandBufferAllocateInfo cai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    cai.commandPool = cmd_pool_;
+    cai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    cai.commandBufferCount = 1;
+    IM_VK_CHECK(vkAllocateCommandBuffers(d, &cai, &cmd_));
+    VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    IM_VK_CHECK(vkCreateFence(d, &fi, nullptr, &fence_));
+    uint32_t n = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(ctx.physical(), &n, nullptr);
+    std::vector<VkQueueFamilyProperties> q(n);
+    vkGetPhysicalDeviceQueueFamilyProperties(ctx.physical(), &n, q.data());
+    if (q[ctx.queue_family()].timestampValidBits != 0) {
+      VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+      qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+      qi.queryCount = 2;
+      IM_VK_CHECK(vkCreateQueryPool(d, &qi, nullptr, &queries_));
+    }
+
+    // A 1x1 white texture for untextured draws.
+    white_ = vk::Image(ctx, 1, 1, kColourFormat, VK_IMAGE_USAGE_SAMPLED_BIT);
+    const uint8_t white[4] = {255, 255, 255, 255};
+    white_.upload(ctx, white, 4);
+    white_set_ = allocate_set(white_.view());
+  } catch (...) {
+    destroy();
+    throw;
+  }
+}
+
+void Renderer::create_pipeline(const RendererOptions& opt) {
+  VkDevice d = ctx_.device();
+  vert_ = make_module(d, "raster_mesh.vert");
+  frag_ = make_module(d, "raster_mesh.frag");
+  VkPipelineShaderStageCreateInfo stages[2]{};
+  stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+  stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
+  stages[0].module = vert_;
+  stages[0].pName = "main";
+  stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+  stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
+  stages[1].module = frag_;
+  stages[1].pName = "main";
+
+  VkVertexInputBindingDescription vb{0, 5 * sizeof(float), VK_VERTEX_INPUT_RATE_VERTEX};
+  VkVertexInputAttributeDescription va[2] = {{0, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
+                                             {1, 0, VK_FORMAT_R32G32_SFLOAT, 3 * sizeof(float)}};
+  VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+  vi.vertexBindingDescriptionCount = 1;
+  vi.pVertexBindingDescriptions = &vb;
+  vi.vertexAttributeDescriptionCount = 2;
+  vi.pVertexAttributeDescriptions = va;
+  VkPipelineInputAssemblyStateCreateInfo ia{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
+  ia.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
+  VkViewport vp{0, 0, float(width_), float(height_), 0.0f, 1.0f};
+  VkRect2D sc{{0, 0}, {uint32_t(width_), uint32_t(height_)}};
+  VkPipelineViewportStateCreateInfo vs{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
+  vs.viewportCount = 1;
+  vs.pViewports = &vp;
+  vs.scissorCount = 1;
+  vs.pScissors = &sc;
+  VkPipelineRasterizationStateCreateInfo rs{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
+  rs.polygonMode = VK_POLYGON_MODE_FILL;
+  rs.cullMode = opt.cull;
+  rs.frontFace = opt.front_face;
+  rs.lineWidth = 1.0f;
+  VkPipelineMultisampleStateCreateInfo ms{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
+  ms.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
+  VkPipelineDepthStencilStateCreateInfo ds{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
+  ds.depthTestEnable = VK_TRUE;
+  ds.depthWriteEnable = VK_TRUE;
+  ds.depthCompareOp = VK_COMPARE_OP_LESS;
+  VkPipelineColorBlendAttachmentState cb[2]{};
+  // Blending off (the id target is an integer format); identical states,
+  // since independentBlend is not enabled.
+  for (auto& c : cb) c.colorWriteMask = 0xF;
+  VkPipelineColorBlendStateCreateInfo cbs{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
+  cbs.attachmentCount = 2;
+  cbs.pAttachments = cb;
+  VkGraphicsPipelineCreateInfo gi{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
+  gi.stageCount = 2;
+  gi.pStages = stages;
+  gi.pVertexInputState = &vi;
+  gi.pInputAssemblyState = &ia;
+  gi.pViewportState = &vs;
+  gi.pRasterizationState = &rs;
+  gi.pMultisampleState = &ms;
+  gi.pDepthStencilState = &ds;
+  gi.pColorBlendState = &cbs;
+  gi.layout = layout_;
+  gi.renderPass = pass_;
+  gi.subpass = 0;
+  IM_VK_CHECK(vkCreateGraphicsPipelines(d, VK_NULL_HANDLE, 1, &gi, nullptr, &pipeline_));
+}
+
+VkDescriptorSet Renderer::allocate_set(VkImageView view) {
+  VkDevice d = ctx_.device();
+  if (pools_.empty() || sets_in_pool_ == kSetsPerPool) {
+    VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kSetsPerPool};
+    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    pi.maxSets = kSetsPerPool;
+    pi.poolSizeCount = 1;
+    pi.pPoolSizes = &size;
+    VkDescriptorPool p = VK_NULL_HANDLE;
+    IM_VK_CHECK(vkCreateDescriptorPool(d, &pi, nullptr, &p));
+    pools_.push_back(p);
+    sets_in_pool_ = 0;
+  }
+  VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+  ai.descriptorPool = pools_.back();
+  ai.descriptorSetCount = 1;
+  ai.pSetLayouts = &set_layout_;
+  VkDescriptorSet set = VK_NULL_HANDLE;
+  IM_VK_CHECK(vkAllocateDescriptorSets(d, &ai, &set));
+  ++sets_in_pool_;
+  VkDescriptorImageInfo ii{sampler_.handle(), view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+  VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+  w.dstSet = set;
+  w.dstBinding = 0;
+  w.descriptorCount = 1;
+  w.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+  w.pImageInfo = &ii;
+  vkUpdateDescriptorSets(d, 1, &w, 0, nullptr);
+  return set;
+}
+
+void Renderer::destroy() {
+  VkDevice d = ctx_.device();
+  // render() waits for its submit before returning, so nothing is in flight.
+  for (VkDescriptorPool p : pools_) vkDestroyDescriptorPool(d, p, nullptr);
+  pools_.clear();
+  if (queries_) vkDestroyQueryPool(d, queries_, nullptr);
+  if (fence_) vkDestroyFence(d, fence_, nullptr);
+  if (cmd_pool_) vkDestroyCommandPool(d, cmd_pool_, nullptr);
+  if (pipeline_) vkDestroyPipeline(d, pipeline_, nullptr);
+  if (vert_) vkDestroyShaderModule(d, vert_, nullptr);
+  if (frag_) vkDestroyShaderModule(d, frag_, nullptr);
+  if (layout_) vkDestroyPipelineLayout(d, layout_, nullptr);
+  if (set_layout_) vkDestroyDescriptorSetLayout(d, set_layout_, nullptr);
+  if (framebuffer_) vkDestroyFramebuffer(d, framebuffer_, nullptr);
+  if (pass_) vkDestroyRenderPass(d, pass_, nullptr);
+  queries_ = VK_NULL_HANDLE;
+  fence_ = VK_NULL_HANDLE;
+  cmd_pool_ = VK_NULL_HANDLE;
+  cmd_ = VK_NULL_HANDLE;
+  pipeline_ = VK_NULL_HANDLE;
+  vert_ = frag_ = VK_NULL_HANDLE;
+  layout_ = VK_NULL_HANDLE;
+  set_layout_ = VK_NULL_HANDLE;
+  framebuffer_ = VK_NULL_HANDLE;
+  pass_ = VK_NULL_HANDLE;
+  textures_.clear();
+  white_.reset();
+  vertex_buf_.reset();
+  index_buf_.reset();
+  colour_.reset();
+  ids_.reset();
+  depth_.reset();
+  colour_read_.reset();
+  ids_read_.reset();
+  depth_read_.reset();
+  sampler_.reset();
+}
+
+Renderer::~Renderer() { destroy(); }
+
+int Renderer::add_texture(const Rgba8Image& image) {
+  if (image.width <= 0 || image.height <= 0 || image.px.size() != size_t(image.width) * image.height * 4)
+    throw VulkanError("raster: add_texture needs a non-empty RGBA8 image");
+  Texture t;
+  t.image = vk::Image(ctx_, uint32_t(image.width), uint32_t(image.height), kColourFormat, VK_IMAGE_USAGE_SAMPLED_BIT);
+  t.image.upload(ctx_, image.px.data(), image.px.size());
+  t.set = allocate_set(t.image.view());
+  textures_.push_back(std::move(t));
+  return int(textures_.size()) - 1;
+}
+
+void Renderer::draw(const Mesh& mesh, const glm::mat4& clip_from_model, uint32_t object_id, int texture, bool unlit) {
+  DrawStyle s;
+  s.unlit = unlit;
+  draw(mesh, clip_from_model, object_id, texture, s);
+}
+
+void Renderer::draw(const Mesh& mesh, const glm::mat4& m, uint32_t object_id, int texture, const DrawStyle& style) {
+  if (texture >= int(textures_.size())) throw VulkanError("raster: draw with unknown texture " + std::to_string(texture));
+  const size_t nv = mesh.positions.size();
+  if (!mesh.uvs.empty() && mesh.uvs.size() != nv) throw VulkanError("raster: mesh has uvs.size() != positions.size()");
+  if (nv == 0) return;
+  if (nv > size_t(INT32_MAX) / 2) throw VulkanError("raster: mesh too large");
+  for (uint32_t i : mesh.indices)
+    if (i >= nv) throw VulkanError("raster: mesh index " + std::to_string(i) + " out of range");
+  const size_t count = mesh.indices.empty() ? nv : mesh.indices.size();
+  if (count % 3 != 0) throw VulkanError("raster: mesh index count is not a multiple of 3");
+
+  Draw dr{};
+  std::memcpy(dr.pc.clip_from_model, &m[0][0], sizeof dr.pc.clip_from_model);  // column-major, as GLSL
+  for (int k = 0; k < 4; ++k) dr.pc.colour[k] = style.colour[k];
+  glm::vec3 l(0, 0, 1);
+  if (!style.unlit) {
+    // Headlight: the model-space direction of the ray through the image centre.
+    const glm::mat4 inv = glm::inverse(m);
+    glm::vec4 a = inv * glm::vec4(0, 0, 0, 1), b = inv * glm::vec4(0, 0, 1, 1);
+    glm::vec3 dir = glm::vec3(b) / b.w - glm::vec3(a) / a.w;
+    if (std::isfinite(dir.x) && std::isfinite(dir.y) && std::isfinite(dir.z) && glm::length(dir) > 0)
+      l = glm::normalize(dir);
+  }
+  dr.pc.light[0] = l.x;
+  dr.pc.light[1] = l.y;
+  dr.pc.light[2] = l.z;
+  dr.pc.light[3] = style.ambient;
+  dr.pc.object_id = object_id;
+  dr.pc.flags = (style.unlit ? kFlagUnlit : 0u) | (texture >= 0 ? kFlagTextured : 0u) |
+                (style.alpha_cutout ? kFlagAlphaCutout : 0u);
+  dr.texture = texture;
+  dr.first_index = uint32_t(indices_.size());
+  dr.index_count = uint32_t(count);
+  dr.vertex_offset = int32_t(vertices_.size() / 5);
+  for (size_t i = 0; i < nv; ++i) {
+    const glm::vec3& p = mesh.positions[i];
+    const glm::vec2 uv = mesh.uvs.empty() ? glm::vec2(0) : mesh.uvs[i];
+    vertices_.insert(vertices_.end(), {p.x, p.y, p.z, uv.x, uv.y});
+  }
+  if (mesh.indices.empty())
+    for (size_t i = 0; i < nv; ++i) indices_.push_back(uint32_t(i));
+  else
+    indices_.insert(indices_.end(), mesh.indices.begin(), mesh.indices.end());
+  draws_.push_back(dr);
+}
+
+void Renderer::ensure_buffers(size_t vertex_bytes, size_t index_bytes) {
+  // Host-visible buffers (device-local too on unified memory such as
+  // lavapipe); host writes before vkQueueSubmit are visible to the device.
+  if (!vertex_buf_ || vertex_buf_.size() < vertex_bytes)
+    vertex_buf_ = vk::Buffer(ctx_, std::max(vertex_bytes * 3 / 2, size_t(4096)), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT,
+                             vk::MemoryUse::Staging);
+  if (!index_buf_ || index_buf_.size() < index_bytes)
+    index_buf_ = vk::Buffer(ctx_, std::max(index_bytes * 3 / 2, size_t(4096)), VK_BUFFER_USAGE_INDEX_BUFFER_BIT,
+                            vk::MemoryUse::Staging);
+}
+
+Frame Renderer::render(const glm::vec4& clear) {
+  VkDevice d = ctx_.device();
+  const size_t vbytes = vertices_.size() * sizeof(float), ibytes = indices_.size() * sizeof(uint32_t);
+  if (!draws_.empty()) {
+    ensure_buffers(vbytes, ibytes);
+    std::memcpy(vertex_buf_.mapped(), vertices_.data(), vbytes);
+    std::memcpy(index_buf_.mapped(), indices_.data(), ibytes);
+  }
+
+  IM_VK_CHECK(vkResetCommandBuffer(cmd_, 0));
+  VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  IM_VK_CHECK(vkBeginCommandBuffer(cmd_, &bi));
+  if (queries_) {
+    vkCmdResetQueryPool(cmd_, queries_, 0, 2);
+    vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, 0);
+  }
+  VkClearValue cv[3]{};
+  cv[0].color = {{clear.r, clear.g, clear.b, clear.a}};
+  cv[1].color.uint32[0] = 0;
+  cv[2].depthStencil = {1.0f, 0};
+  VkRenderPassBeginInfo rb{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
+  rb.renderPass = pass_;
+  rb.framebuffer = framebuffer_;
+  rb.renderArea = {{0, 0}, {uint32_t(width_), uint32_t(height_)}};
+  rb.clearValueCount = 3;
+  rb.pClearValues = cv;
+  vkCmdBeginRenderPass(cmd_, &rb, VK_SUBPASS_CONTENTS_INLINE);
+  if (!draws_.empty()) {
+    vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
+    VkBuffer vb = vertex_buf_.handle();
+    VkDeviceSize off = 0;
+    vkCmdBindVertexBuffers(cmd_, 0, 1, &vb, &off);
+    vkCmdBindIndexBuffer(cmd_, index_buf_.handle(), 0, VK_INDEX_TYPE_UINT32);
+    for (const Draw& dr : draws_) {
+      VkDescriptorSet set = dr.texture >= 0 ? textures_[size_t(dr.texture)].set : white_set_;
+      vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set, 0, nullptr);
+      vkCmdPushConstants(cmd_, layout_, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+                         sizeof(PushConstants), &dr.pc);
+      vkCmdDrawIndexed(cmd_, dr.index_count, 1, dr.first_index, dr.vertex_offset, 0);
+    }
+  }
+  vkCmdEndRenderPass(cmd_);
+  // The render pass leaves every attachment in TRANSFER_SRC_OPTIMAL.
+  colour_.record_copy_to(cmd_, colour_read_);
+  ids_.record_copy_to(cmd_, ids_read_);
+  depth_.record_copy_to(cmd_, depth_read_);
+  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+  vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0,
+                       nullptr);
+  if (queries_) vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, 1);
+  IM_VK_CHECK(vkEndCommandBuffer(cmd_));
+  VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  si.commandBufferCount = 1;
+  si.pCommandBuffers = &cmd_;
+  IM_VK_CHECK(vkQueueSubmit(ctx_.queue(), 1, &si, fence_));
+  IM_VK_CHECK(vkWaitForFences(d, 1, &fence_, VK_TRUE, UINT64_MAX));
+  IM_VK_CHECK(vkResetFences(d, 1, &fence_));
+  colour_.set_layout(VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+  ids_.set_layout(VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+  depth_.set_layout(VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+  vertices_.clear();
+  indices_.clear();
+  draws_.clear();
+
+  Frame f;
+  f.width = width_;
+  f.height = height_;
+  const size_t n = size_t(width_) * height_;
+  f.colour = Rgba8Image(width_, height_);
+  std::memcpy(f.colour.px.data(), colour_read_.mapped(), n * 4);
+  f.ids.resize(n);
+  std::memcpy(f.ids.data(), ids_read_.mapped(), n * 4);
+  f.depth.resize(n);
+  const uint8_t* dp = static_cast<const uint8_t*>(depth_read_.mapped());
+  switch (depth_format_) {
+    case VK_FORMAT_D32_SFLOAT:
+    case VK_FORMAT_D32_SFLOAT_S8_UINT: std::memcpy(f.depth.data(), dp, n * 4); break;
+    case VK_FORMAT_X8_D24_UNORM_PACK32:
+    case VK_FORMAT_D24_UNORM_S8_UINT:
+      for (size_t i = 0; i < n; ++i) {
+        uint32_t v;
+        std::memcpy(&v, dp + i * 4, 4);
+        f.depth[i] = float(v & 0xFFFFFFu) / float(0xFFFFFF);
+      }
+      break;
+    default:
+      for (size_t i = 0; i < n; ++i) {
+        uint16_t v;
+        std::memcpy(&v, dp + i * 2, 2);
+        f.depth[i] = float(v) / 65535.0f;
+      }
+  }
+  if (queries_) {
+    uint64_t t[2] = {0, 0};
+    IM_VK_CHECK(vkGetQueryPoolResults(d, queries_, 0, 2, sizeof t, t, 8,
+                                      VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+    f.gpu_ms = double(t[1] - t[0]) * double(ctx_.props().limits.timestampPeriod) * 1e-6;
+  }
+  return f;
+}
+
+static inline float texel(const Rgba8Image& t, int x, int y, int c) {
+  x = std::clamp(x, 0, t.width - 1);
+  y = std::clamp(y, 0, t.height - 1);
+  return float(t.at(x, y)[c]);
+}
+
+Rgba8Image fullscreen_quad_reference(const Rgba8Image& tex, int width, int height) {
+  Rgba8Image out(width, height);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      // Pixel centre -> uv -> texel space (texel centres at integer + 0.5).
+      const double u = (x + 0.5) / width * tex.width - 0.5, v = (y + 0.5) / height * tex.height - 0.5;
+      const int x0 = int(std::floor(u)), y0 = int(std::floor(v));
+      const float fx = float(u - x0), fy = float(v - y0);
+      for (int c = 0; c < 4; ++c) {
+        const float a = texel(tex, x0, y0, c) * (1 - fx) + texel(tex, x0 + 1, y0, c) * fx;
+        const float b = texel(tex, x0, y0 + 1, c) * (1 - fx) + texel(tex, x0 + 1, y0 + 1, c) * fx;
+        out.at(x, y)[c] = uint8_t(std::lround(std::clamp(a * (1 - fy) + b * fy, 0.0f, 255.0f)));
+      }
+    }
+  return out;
+}
+
+}  // namespace im::raster

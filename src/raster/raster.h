@@ -1,0 +1,158 @@
+// Offscreen raster pass on a Vulkan graphics pipeline (issue 5 item 4, the
+// foundation): one classic VkRenderPass with three attachments, colour
+// R8G8B8A8_UNORM, object id R32_UINT and depth (D32_SFLOAT or the first
+// supported depth format); the pipeline runs the embedded raster_mesh.vert /
+// raster_mesh.frag (position vec3 + uv vec2 per vertex; per-draw push
+// constants: clip-from-model, colour, headlight, object id, flags; one
+// combined image sampler, linear clamp-to-edge, for the base colour).
+//
+// Conventions (Vulkan's): NDC x right, y DOWN (y = -1 is the top row), z in
+// [0, 1]; depth test LESS with writes, cleared to 1. Pixel (x, y) is sampled
+// at its centre; a quad from NDC (-1,-1) to (1,1) with uv (0,0) at the top
+// left and (1,1) at the bottom right maps pixel centres onto texel centres
+// when the texture has the target's size (see fullscreen_quad_reference).
+//
+//   raster::Renderer r(ctx, 1280, 720);
+//   int tex = r.add_texture(image);
+//   r.draw(mesh, clip_from_model, /*object_id=*/1, tex, /*unlit=*/true);
+//   raster::Frame f = r.render({0, 0, 0, 1});   // draws are consumed
+#pragma once
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <glm/glm.hpp>
+#include <vector>
+
+#include "core/image.h"
+#include "vk/image.h"
+#include "vk/resources.h"
+
+namespace im::vk {
+class Context;
+}
+
+namespace im::raster {
+
+struct Mesh {
+  std::vector<glm::vec3> positions;
+  std::vector<glm::vec2> uvs;         // empty (all zero) or one per position
+  std::vector<uint32_t> indices;      // triangle list; empty = positions in order
+};
+
+// Two triangles covering the axis-aligned rectangle (x0,y0)-(x1,y1) at depth
+// z; uv (0,0) at (x0,y0) and (1,1) at (x1,y1). With clip_from_model = identity
+// the coordinates are NDC.
+Mesh make_quad(float x0, float y0, float x1, float y1, float z);
+
+// Per-draw shading. unlit: colour * texture exactly. Lit: the same times
+// ambient + (1 - ambient) |n . l|, with n the flat triangle normal and l the
+// view direction through the image centre, both in model space (a headlight).
+struct DrawStyle {
+  bool unlit = true;
+  glm::vec4 colour{1.0f};
+  bool alpha_cutout = false;  // discard fragments whose alpha < 0.5
+  float ambient = 0.3f;
+};
+
+struct Frame {
+  int width = 0, height = 0;
+  Rgba8Image colour;
+  std::vector<uint32_t> ids;  // width * height, row-major from the top; 0 = nothing drawn
+  std::vector<float> depth;   // width * height, in [0, 1]; 1 = cleared
+  double gpu_ms = -1;         // render pass + read-back copies, from timestamps (-1 when unsupported)
+};
+
+struct RendererOptions {
+  VkCullModeFlags cull = VK_CULL_MODE_NONE;
+  VkFrontFace front_face = VK_FRONT_FACE_COUNTER_CLOCKWISE;
+};
+
+// The push-constant block of raster_mesh.vert/.frag (std430, 104 bytes).
+struct PushConstants {
+  float clip_from_model[16];
+  float colour[4];
+  float light[4];
+  uint32_t object_id;
+  uint32_t flags;
+};
+static_assert(sizeof(PushConstants) == 104);
+enum : uint32_t { kFlagUnlit = 1, kFlagTextured = 2, kFlagAlphaCutout = 4 };
+
+class Renderer {
+ public:
+  // Throws vk::VulkanError when the context's queue cannot do graphics or the
+  // formats are unsupported.
+  Renderer(const vk::Context& ctx, int width, int height, const RendererOptions& opt = {});
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  VkFormat depth_format() const { return depth_format_; }
+
+  // Uploads an RGBA8 texture (now) and returns its index for draw().
+  int add_texture(const Rgba8Image& image);
+  int texture_count() const { return int(textures_.size()); }
+
+  // Queues a draw for the next render(). texture < 0: untextured (colour
+  // only). The mesh is copied; object_id 0 is indistinguishable from clear.
+  void draw(const Mesh& mesh, const glm::mat4& clip_from_model, uint32_t object_id, int texture, bool unlit);
+  void draw(const Mesh& mesh, const glm::mat4& clip_from_model, uint32_t object_id, int texture,
+            const DrawStyle& style);
+
+  // Clears, runs the queued draws in order, reads back all attachments (one
+  // submit, waits) and forgets the draws.
+  Frame render(const glm::vec4& clear_colour);
+
+ private:
+  struct Draw {
+    PushConstants pc;
+    int texture;
+    uint32_t first_index, index_count;
+    int32_t vertex_offset;
+  };
+  struct Texture {
+    vk::Image image;
+    VkDescriptorSet set;
+  };
+  void destroy();
+  void create_pipeline(const RendererOptions& opt);
+  VkDescriptorSet allocate_set(VkImageView view);
+  void ensure_buffers(size_t vertex_bytes, size_t index_bytes);
+
+  const vk::Context& ctx_;
+  int width_, height_;
+  VkFormat depth_format_ = VK_FORMAT_UNDEFINED;
+  vk::Image colour_, ids_, depth_;
+  vk::Buffer colour_read_, ids_read_, depth_read_;
+  vk::Sampler sampler_;
+  VkRenderPass pass_ = VK_NULL_HANDLE;
+  VkFramebuffer framebuffer_ = VK_NULL_HANDLE;
+  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkShaderModule vert_ = VK_NULL_HANDLE, frag_ = VK_NULL_HANDLE;
+  VkPipeline pipeline_ = VK_NULL_HANDLE;
+  std::vector<VkDescriptorPool> pools_;
+  uint32_t sets_in_pool_ = 0;
+  VkCommandPool cmd_pool_ = VK_NULL_HANDLE;
+  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
+  VkFence fence_ = VK_NULL_HANDLE;
+  VkQueryPool queries_ = VK_NULL_HANDLE;
+  std::vector<Texture> textures_;
+  vk::Image white_;  // bound for untextured draws
+  VkDescriptorSet white_set_ = VK_NULL_HANDLE;
+  vk::Buffer vertex_buf_, index_buf_;
+  std::vector<float> vertices_;  // 5 floats a vertex: x y z u v
+  std::vector<uint32_t> indices_;
+  std::vector<Draw> draws_;
+};
+
+// CPU reference of the fragment path for an unlit textured full-target quad
+// (make_quad(-1,-1,1,1,z), identity matrix, colour 1): every pixel centre
+// (x+0.5)/w, (y+0.5)/h sampled bilinearly with clamp-to-edge, as the GPU's
+// linear sampler does. When the texture has the target's size this is the
+// texture itself.
+Rgba8Image fullscreen_quad_reference(const Rgba8Image& texture, int width, int height);
+
+}  // namespace im::raster

@@ -1,0 +1,104 @@
+// Move-only RAII 2D images (device-local, optimal tiling, one mip level, one
+// layer) with an image view, host upload/download through staging buffers,
+// and a linear clamp-to-edge sampler. Used by the raster pass (textures and
+// attachments).
+#pragma once
+#include <vulkan/vulkan.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <utility>
+#include <vector>
+
+namespace im::vk {
+
+class Context;
+class Buffer;
+
+// Bytes per texel of the aspect that a buffer<->image copy moves (the depth
+// aspect alone for depth/stencil formats); throws VulkanError for formats this
+// layer does not handle.
+size_t copy_texel_bytes(VkFormat format);
+bool is_depth_format(VkFormat format);
+bool has_stencil(VkFormat format);
+// The aspect a view of the whole image uses (DEPTH|STENCIL for combined formats).
+VkImageAspectFlags view_aspect(VkFormat format);
+// The aspect copied to/from buffers (DEPTH alone for depth formats).
+VkImageAspectFlags copy_aspect(VkFormat format);
+
+// Records a layout transition of the whole image with a conservative
+// all-commands barrier (correct for any earlier/later use; not the fastest).
+void record_transition(VkCommandBuffer cmd, VkImage image, VkFormat format, VkImageLayout from, VkImageLayout to);
+
+// Records, submits and waits for one command buffer on the context's queue.
+void submit_once(const Context& ctx, const std::function<void(VkCommandBuffer)>& record);
+
+class Image {
+ public:
+  Image() = default;
+  // `usage` gets TRANSFER_SRC|TRANSFER_DST added. Throws VulkanError when
+  // the format does not support the usage with optimal tiling.
+  Image(const Context& ctx, uint32_t width, uint32_t height, VkFormat format, VkImageUsageFlags usage);
+  ~Image() { reset(); }
+  Image(Image&& o) noexcept { *this = std::move(o); }
+  Image& operator=(Image&& o) noexcept;
+  Image(const Image&) = delete;
+  Image& operator=(const Image&) = delete;
+
+  VkImage handle() const { return image_; }
+  VkImageView view() const { return view_; }
+  VkFormat format() const { return format_; }
+  uint32_t width() const { return width_; }
+  uint32_t height() const { return height_; }
+  // Bytes of a tightly packed host copy (width * height * copy_texel_bytes).
+  size_t host_bytes() const { return size_t(width_) * height_ * copy_texel_bytes(format_); }
+  // The layout the image is in between the helpers below (they keep it up to
+  // date; code that records its own transitions must call set_layout).
+  VkImageLayout layout() const { return layout_; }
+  void set_layout(VkImageLayout l) { layout_ = l; }
+  explicit operator bool() const { return image_ != VK_NULL_HANDLE; }
+  void reset();
+
+  // Copies `bytes` (must equal host_bytes(), rows packed top to bottom) into
+  // the image and leaves it in `final_layout`. Submits and waits.
+  void upload(const Context& ctx, const void* data, size_t bytes,
+              VkImageLayout final_layout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+  // Reads the whole image (the depth aspect for depth formats) back to the
+  // host; the layout is restored afterwards. Submits and waits.
+  std::vector<uint8_t> download(const Context& ctx);
+
+  // Recording forms for callers with their own command buffer: the image
+  // must be in TRANSFER_SRC_OPTIMAL (copy_to) / TRANSFER_DST_OPTIMAL (copy_from).
+  void record_copy_to(VkCommandBuffer cmd, const Buffer& dst) const;
+  void record_copy_from(VkCommandBuffer cmd, const Buffer& src) const;
+
+ private:
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkImage image_ = VK_NULL_HANDLE;
+  VkImageView view_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkFormat format_ = VK_FORMAT_UNDEFINED;
+  uint32_t width_ = 0, height_ = 0;
+  VkImageLayout layout_ = VK_IMAGE_LAYOUT_UNDEFINED;
+};
+
+// Linear min/mag filtering, clamp-to-edge, no mipmaps, normalised coordinates.
+class Sampler {
+ public:
+  Sampler() = default;
+  explicit Sampler(const Context& ctx);
+  ~Sampler() { reset(); }
+  Sampler(Sampler&& o) noexcept { *this = std::move(o); }
+  Sampler& operator=(Sampler&& o) noexcept;
+  Sampler(const Sampler&) = delete;
+  Sampler& operator=(const Sampler&) = delete;
+  VkSampler handle() const { return sampler_; }
+  void reset();
+
+ private:
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkSampler sampler_ = VK_NULL_HANDLE;
+};
+
+}  // namespace im::vk
