@@ -12,6 +12,30 @@
 namespace im {
 namespace fs = std::filesystem;
 
+namespace {
+
+// 8-bit RGBA from what OpenCV decoded (BGR order, 1/3/4 channels, 8 or 16 bit).
+Rgba8Image mat_to_rgba8(cv::Mat m, const std::string& name) {
+  if (m.depth() != CV_8U) {
+    cv::Mat t;
+    m.convertTo(t, CV_8U, m.depth() == CV_16U ? 1.0 / 257.0 : 1.0);
+    m = t;
+  }
+  cv::Mat rgba;
+  switch (m.channels()) {
+    case 1: cv::cvtColor(m, rgba, cv::COLOR_GRAY2RGBA); break;
+    case 3: cv::cvtColor(m, rgba, cv::COLOR_BGR2RGBA); break;
+    case 4: cv::cvtColor(m, rgba, cv::COLOR_BGRA2RGBA); break;
+    default: throw InputError(where(name, "channels", "expected 1, 3 or 4 channels"));
+  }
+  Rgba8Image img(rgba.cols, rgba.rows);
+  for (int y = 0; y < rgba.rows; ++y)
+    std::copy(rgba.ptr<uint8_t>(y), rgba.ptr<uint8_t>(y) + size_t(rgba.cols) * 4, img.at(0, y));
+  return img;
+}
+
+}  // namespace
+
 Rgba8Image read_image(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
@@ -37,23 +61,18 @@ Rgba8Image read_image(const fs::path& path) {
     m.release();
   }
   if (m.empty()) throw InputError(where(path.string(), "", "cannot decode image (corrupt or unsupported format)"));
-  if (m.depth() != CV_8U) {
-    cv::Mat t;
-    double scale = m.depth() == CV_16U ? 1.0 / 257.0 : 1.0;
-    m.convertTo(t, CV_8U, scale);
-    m = t;
+  return mat_to_rgba8(m, path.string());
+}
+
+Rgba8Image decode_image(const uint8_t* bytes, size_t size, const std::string& name) {
+  cv::Mat m;
+  try {
+    m = cv::imdecode(cv::Mat(1, int(size), CV_8U, const_cast<uint8_t*>(bytes)), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception&) {
+    m.release();
   }
-  cv::Mat rgba;
-  switch (m.channels()) {
-    case 1: cv::cvtColor(m, rgba, cv::COLOR_GRAY2RGBA); break;
-    case 3: cv::cvtColor(m, rgba, cv::COLOR_BGR2RGBA); break;
-    case 4: cv::cvtColor(m, rgba, cv::COLOR_BGRA2RGBA); break;
-    default: throw InputError(where(path.string(), "channels", "expected 1, 3 or 4 channels"));
-  }
-  Rgba8Image img(rgba.cols, rgba.rows);
-  for (int y = 0; y < rgba.rows; ++y)
-    std::copy(rgba.ptr<uint8_t>(y), rgba.ptr<uint8_t>(y) + size_t(rgba.cols) * 4, img.at(0, y));
-  return img;
+  if (m.empty()) throw InputError(where(name, "", "cannot decode image (corrupt or unsupported format)"));
+  return mat_to_rgba8(m, name);
 }
 
 std::vector<uint8_t> read_mask(const fs::path& path, int expect_w, int expect_h) {

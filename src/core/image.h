@@ -27,6 +27,11 @@ constexpr int64_t kMaxImagePixels = int64_t(64) << 20;  // 64 Mpixel = 256 MB of
 // InputError naming the file when it is missing, unreadable or corrupt.
 Rgba8Image read_image(const std::filesystem::path& path);
 
+// Decodes an image held in memory (PNG, JPEG, ...) as RGBA like read_image.
+// The caller checks the declared size first (no header limit is applied
+// here). Throws InputError "NAME: ..." when it cannot be decoded.
+Rgba8Image decode_image(const uint8_t* bytes, size_t size, const std::string& name);
+
 // Single-channel mask read as 8-bit grey (colour files are converted). Throws
 // InputError like read_image.
 std::vector<uint8_t> read_mask(const std::filesystem::path& path, int expect_w, int expect_h);

@@ -84,34 +84,19 @@ bool load_image_guarded(tinygltf::Image* image, const int idx, std::string* err,
     return refuse(kind + " declares " + std::to_string(w) + "x" + std::to_string(h) + " pixels; at most " +
                   std::to_string(kMaxImageSide) + " a side and " + std::to_string(kMaxImagePixels) +
                   " pixels are accepted");
-  cv::Mat m;
+  Rgba8Image rgba;
   try {
-    m = cv::imdecode(cv::Mat(1, size, CV_8U, const_cast<unsigned char*>(bytes)), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception&) {
-    m.release();
+    rgba = decode_image(bytes, size_t(size), kind);
+  } catch (const InputError&) {
+    return refuse("cannot decode the " + kind + " image (corrupt)");
   }
-  if (m.empty()) return refuse("cannot decode the " + kind + " image (corrupt)");
-  if (m.cols != w || m.rows != h) return refuse("decoded size differs from the " + kind + " header");
-  if (m.depth() != CV_8U) {
-    cv::Mat t;
-    m.convertTo(t, CV_8U, m.depth() == CV_16U ? 1.0 / 257.0 : 1.0);
-    m = t;
-  }
-  cv::Mat rgba;
-  switch (m.channels()) {
-    case 1: cv::cvtColor(m, rgba, cv::COLOR_GRAY2RGBA); break;
-    case 3: cv::cvtColor(m, rgba, cv::COLOR_BGR2RGBA); break;
-    case 4: cv::cvtColor(m, rgba, cv::COLOR_BGRA2RGBA); break;
-    default: return refuse("expected 1, 3 or 4 channels");
-  }
-  image->width = rgba.cols;
-  image->height = rgba.rows;
+  if (rgba.width != w || rgba.height != h) return refuse("decoded size differs from the " + kind + " header");
+  image->width = rgba.width;
+  image->height = rgba.height;
   image->component = 4;
   image->bits = 8;
   image->pixel_type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE;
-  image->image.resize(size_t(rgba.cols) * rgba.rows * 4);
-  for (int y = 0; y < rgba.rows; ++y)
-    std::memcpy(image->image.data() + size_t(y) * rgba.cols * 4, rgba.ptr<uint8_t>(y), size_t(rgba.cols) * 4);
+  image->image = std::move(rgba.px);
   return true;
 }
 

@@ -277,26 +277,14 @@ void load_images(const std::string& mp, Problems& p, MouthDb& db, const std::vec
     if (store) std::copy(img.px.begin(), img.px.end(), db.rgba.begin() + std::ptrdiff_t(k * bytes));
     return {};
   };
-  if (!p.collecting()) {
-    auto [bad, msg] = parallel_for_first_error(n, job);
-    if (bad < n) {
-      // Errors from outside read_image (e.g. bad_alloc) come without a location.
-      if (msg.rfind(mp, 0) != 0) msg = where(mp, entry_field(entry_index[bad], "file"), msg);
-      p.add_line(msg);
-    }
-    return;
+  // Loading stops at the lowest failing image (the first add_line throws);
+  // checking looks at every image. Either way problems come in entry order.
+  const std::vector<std::string> errs = parallel_errors(n, !p.collecting(), job);
+  for (size_t k = 0; k < n; ++k) {
+    if (errs[k].empty()) continue;
+    // Errors from outside read_image (e.g. bad_alloc) come without a location.
+    p.add_line(errs[k].rfind(mp, 0) == 0 ? errs[k] : where(mp, entry_field(entry_index[k], "file"), errs[k]));
   }
-  std::vector<std::string> errs(n);
-  parallel_for_first_error(n, [&](size_t k) -> std::string {
-    try {
-      errs[k] = job(k);
-    } catch (const std::exception& e) {
-      errs[k] = where(mp, entry_field(entry_index[k], "file"), one_line(e.what()));
-    }
-    return {};  // never stop: every image is checked
-  });
-  for (const auto& e : errs)
-    if (!e.empty()) p.add_line(e);
 }
 
 }  // namespace
@@ -423,13 +411,8 @@ MouthDb load_mouth_db_pack(const std::filesystem::path& path) {
   const std::string label = path.string() + ": manifest";
   Problems p(Problems::Mode::kThrowFirst);
   MouthDb db = parse_mouth_manifest(pack->manifest(), label, p);
-  const PackHeader& h = pack->header();
-  if (size_t(db.count()) != h.count || uint32_t(db.width) != h.width || uint32_t(db.height) != h.height)
-    throw InputError(where(path.string(), "header",
-                           "the stored manifest lists " + std::to_string(db.count()) + " images of " +
-                               std::to_string(db.width) + "x" + std::to_string(db.height) + ", the data holds " +
-                               std::to_string(h.count) + " of " + std::to_string(h.width) + "x" +
-                               std::to_string(h.height)));
+  const std::string bad = pack->mismatch(size_t(db.count()), db.width, db.height);
+  if (!bad.empty()) throw InputError(where(path.string(), "header", bad));
   db.dir = path;
   db.mapped = pack->data();
   db.mapping = pack;

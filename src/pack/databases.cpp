@@ -29,8 +29,6 @@ std::string mouth_detail(const MouthDb& db) {
   return std::to_string(subjects.size()) + " subjects, " + std::to_string(labels.size()) + " labels";
 }
 
-int tongue_images(const TongueDb& t) { return int(t.rgba.size() / (size_t(t.width) * size_t(t.height) * 4)); }
-
 }  // namespace
 
 DbKind detect_db(const fs::path& path) {
@@ -82,15 +80,13 @@ DbSummary check_db(const fs::path& path, Problems& p) {
     const std::string label = path.string() + ": manifest";
     if (kind == DbKind::kMouth) {
       MouthDb db = parse_mouth_manifest(pack->manifest(), label, p);
-      if (size_t(db.count()) != h.count || db.width != int(h.width) || db.height != int(h.height))
-        p.add(path.string(), "header", "the stored manifest and the image data disagree on count or size");
+      const std::string bad = pack->mismatch(size_t(db.count()), db.width, db.height);
+      if (!bad.empty()) p.add(path.string(), "header", bad);
       s.detail = mouth_detail(db);
     } else {
       TongueDb t = parse_tongue_manifest(pack->manifest(), fs::path(label), p);
-      size_t frames = 0;
-      for (const auto& set : t.sets) frames += set.in.size() + set.peak.size() + set.out.size();
-      if (frames != h.count || t.width != int(h.width) || t.height != int(h.height))
-        p.add(path.string(), "header", "the stored manifest and the image data disagree on count or size");
+      const std::string bad = pack->mismatch(size_t(t.image_count()), t.width, t.height);
+      if (!bad.empty()) p.add(path.string(), "header", bad);
       s.detail = std::to_string(t.sets.size()) + " combinations";
     }
     return s;
@@ -110,9 +106,7 @@ DbSummary check_db(const fs::path& path, Problems& p) {
     if (p.empty()) {
       Problems none;
       TongueDb t = parse_tongue_manifest(read_db_manifest(path), path / "manifest.json", none);
-      size_t frames = 0;
-      for (const auto& set : t.sets) frames += set.in.size() + set.peak.size() + set.out.size();
-      s.images = int(frames);
+      s.images = t.image_count();
       s.width = t.width;
       s.height = t.height;
       s.detail = std::to_string(t.sets.size()) + " combinations";
@@ -138,7 +132,7 @@ DbSummary pack_db(const fs::path& dir, const fs::path& out) {
     s.detail = mouth_detail(db);
   } else {
     TongueDb t = load_tongue_db(dir);
-    s.images = tongue_images(t);
+    s.images = t.image_count();
     write_pack(out, PackKind::kTongueDb, manifest, t.width, t.height, s.images, t.rgba.data());
     s.width = t.width;
     s.height = t.height;
@@ -152,17 +146,10 @@ TongueDb load_tongue_db_pack(const fs::path& path) {
   auto pack = Pack::open(path, PackKind::kTongueDb);
   Problems p(Problems::Mode::kThrowFirst);
   TongueDb t = parse_tongue_manifest(pack->manifest(), fs::path(path.string() + ": manifest"), p);
-  const PackHeader& h = pack->header();
-  size_t frames = 0;
-  for (const auto& set : t.sets) frames += set.in.size() + set.peak.size() + set.out.size();
-  if (frames != h.count || t.width != int(h.width) || t.height != int(h.height))
-    throw InputError(where(path.string(), "header",
-                           "the stored manifest lists " + std::to_string(frames) + " images of " +
-                               std::to_string(t.width) + "x" + std::to_string(t.height) + ", the data holds " +
-                               std::to_string(h.count) + " of " + std::to_string(h.width) + "x" +
-                               std::to_string(h.height)));
+  const std::string bad = pack->mismatch(size_t(t.image_count()), t.width, t.height);
+  if (!bad.empty()) throw InputError(where(path.string(), "header", bad));
   t.dir = path;
-  t.rgba.assign(pack->data(), pack->data() + h.data_bytes);
+  t.rgba.assign(pack->data(), pack->data() + pack->header().data_bytes);
   return t;
 }
 

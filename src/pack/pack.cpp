@@ -184,6 +184,13 @@ std::shared_ptr<const Pack> Pack::open_any(const fs::path& path) {
   return p;
 }
 
+std::string Pack::mismatch(size_t count, int width, int height) const {
+  if (count == h_.count && uint32_t(width) == h_.width && uint32_t(height) == h_.height) return {};
+  return "the stored manifest lists " + std::to_string(count) + " images of " + std::to_string(width) + "x" +
+         std::to_string(height) + ", the data holds " + std::to_string(h_.count) + " of " + std::to_string(h_.width) +
+         "x" + std::to_string(h_.height);
+}
+
 std::shared_ptr<const Pack> Pack::open(const fs::path& path, PackKind expect) {
   auto p = open_any(path);
   if (p->kind() != expect)

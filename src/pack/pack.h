@@ -67,6 +67,9 @@ class Pack {
   PackKind kind() const { return PackKind(h_.kind); }
   std::string manifest() const;
   const uint8_t* data() const { return base_ + h_.data_offset; }
+  // Empty when the stored manifest's image count and size (as the caller
+  // parsed them) agree with the header, else the one-line reason.
+  std::string mismatch(size_t count, int width, int height) const;
 
  private:
   Pack() = default;

@@ -1,5 +1,7 @@
 #include "phonetics/planner.h"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cstdio>
 
@@ -72,20 +74,6 @@ std::string unit_text(const ParsedSyllable& s, int b, int e) {
 bool ends_vis(Pattern p) { return ends_visible(pattern_class(p)); }
 bool starts_vis(Pattern p) { return starts_visible(pattern_class(p)); }
 
-void append_json_string(std::string& o, std::string_view s) {
-  o += '"';
-  for (char ch : s) {
-    const unsigned char c = static_cast<unsigned char>(ch);
-    if (c == '"') o += "\\\"";
-    else if (c == '\\') o += "\\\\";
-    else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      o += buf;
-    } else o += ch;
-  }
-  o += '"';
-}
 
 }  // namespace
 
@@ -358,102 +346,51 @@ Plan plan_tongue(const std::vector<ParsedSyllable>& syl, int frames, const SetSh
 }
 
 std::string plan_to_json(const Plan& p) {
-  std::string o;
-  o.reserve(256 + p.syllables.size() * 160 + p.frames.size() * 110);
-  auto num = [&](long long v) { o += std::to_string(v); };
-  o += "{\"frame_count\": ";
-  num(p.frame_count);
-  o += ",\n\"syllables\": [";
-  for (size_t k = 0; k < p.syllables.size(); ++k) {
+  using J = nlohmann::ordered_json;
+  // One compact line per entry, so a long schedule stays readable and diffable.
+  std::string o = "{\"frame_count\": " + std::to_string(p.frame_count);
+  auto section = [&](const char* key, size_t n, auto entry) {
+    o += ",\n\"";
+    o += key;
+    o += "\": [";
+    for (size_t k = 0; k < n; ++k) {
+      o += k ? ",\n " : "\n ";
+      o += entry(k).dump();
+    }
+    o += "]";
+  };
+  section("syllables", p.syllables.size(), [&](size_t k) {
     const PlanSyllable& s = p.syllables[k];
-    o += k ? ",\n " : "\n ";
-    o += "{\"text\": ";
-    append_json_string(o, s.text);
-    o += ", \"frame\": ";
-    num(s.frame);
-    o += ", \"end_frame\": ";
-    num(s.end_frame);
-    o += ", \"line\": ";
-    num(s.line);
-    o += ", \"class\": \"";
-    o += s.cls;
-    o += "\", \"pattern\": ";
-    append_json_string(o, pattern_name(s.pattern));
-    if (s.pause) o += ", \"pause\": true";
-    o += ", \"units\": [";
+    J j = {{"text", s.text}, {"frame", s.frame}, {"end_frame", s.end_frame}, {"line", s.line},
+           {"class", std::string(1, s.cls)}, {"pattern", pattern_name(s.pattern)}};
+    if (s.pause) j["pause"] = true;
+    J units = J::array();
     for (int i = 0; i < s.unit_count; ++i) {
       const PlanUnit& u = p.units[size_t(s.first_unit + i)];
-      o += i ? ", " : "";
-      o += "{\"text\": ";
-      append_json_string(o, u.text);
-      o += ", \"pattern\": ";
-      append_json_string(o, pattern_name(u.pattern));
-      o += ", \"first_frame\": ";
-      num(u.first_frame);
-      o += ", \"end_frame\": ";
-      num(u.end_frame);
-      o += "}";
+      units.push_back({{"text", u.text}, {"pattern", pattern_name(u.pattern)}, {"first_frame", u.first_frame},
+                       {"end_frame", u.end_frame}});
     }
-    o += "]}";
-  }
-  o += "],\n\"combinations\": [";
-  for (size_t k = 0; k < p.combinations.size(); ++k) {
+    j["units"] = std::move(units);
+    return j;
+  });
+  section("combinations", p.combinations.size(), [&](size_t k) {
     const PlanCombination& c = p.combinations[k];
-    o += k ? ",\n " : "\n ";
-    o += "{\"name\": ";
-    append_json_string(o, c.name);
-    o += ", \"set\": ";
-    num(c.index);
-    o += ", \"first_frame\": ";
-    num(c.first_frame());
-    o += ", \"last_frame\": ";
-    num(c.last_frame());
-    o += ", \"in\": [";
-    num(c.in_first);
-    o += ", ";
-    num(c.peak_first);
-    o += "], \"peak\": [";
-    num(c.peak_first);
-    o += ", ";
-    num(c.out_first);
-    o += "], \"out\": [";
-    num(c.out_first);
-    o += ", ";
-    num(c.end);
-    o += "], \"terms\": [";
-    for (size_t t = 0; t < c.terms.size(); ++t) {
-      if (t) o += ", ";
-      append_json_string(o, c.terms[t]);
-    }
-    o += "]}";
-  }
-  o += "],\n\"frames\": [";
-  for (size_t f = 0; f < p.frames.size(); ++f) {
+    return J{{"name", c.name},         {"set", c.index},
+             {"first_frame", c.first_frame()}, {"last_frame", c.last_frame()},
+             {"in", {c.in_first, c.peak_first}}, {"peak", {c.peak_first, c.out_first}},
+             {"out", {c.out_first, c.end}},     {"terms", c.terms}};
+  });
+  section("frames", p.frames.size(), [&](size_t f) {
     const PlanFrame& fr = p.frames[f];
-    o += f ? ",\n " : "\n ";
-    o += "{\"frame\": ";
-    num(fr.frame);
-    if (fr.combination < 0) {
-      o += ", \"combination\": null, \"combination_no\": null, \"set\": null, \"image\": null, "
-           "\"part_image\": null, \"part\": \"none\"}";
-      continue;
-    }
+    if (fr.combination < 0)
+      return J{{"frame", fr.frame}, {"combination", nullptr}, {"combination_no", nullptr}, {"set", nullptr},
+               {"image", nullptr},  {"part_image", nullptr},  {"part", "none"}};
     const PlanCombination& c = p.combinations[size_t(fr.combination)];
-    o += ", \"combination\": ";
-    append_json_string(o, c.name);
-    o += ", \"combination_no\": ";
-    num(fr.combination);
-    o += ", \"set\": ";
-    num(c.index);
-    o += ", \"image\": ";
-    num(fr.image);
-    o += ", \"part_image\": ";
-    num(fr.part_image);
-    o += ", \"part\": \"";
-    o += frame_part_name(fr.part);
-    o += "\"}";
-  }
-  o += "]}\n";
+    return J{{"frame", fr.frame},      {"combination", c.name},     {"combination_no", fr.combination},
+             {"set", c.index},         {"image", fr.image},         {"part_image", fr.part_image},
+             {"part", frame_part_name(fr.part)}};
+  });
+  o += "}\n";
   return o;
 }
 

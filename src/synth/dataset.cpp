@@ -79,7 +79,7 @@ std::string ascii(const std::string& s) {
   return o;
 }
 
-Rgba8Image contact_sheet(const fs::path& dir, const Animation& anim, const TeethPhoto& teeth, const Rgba8Image& wall,
+Rgba8Image contact_sheet(const Animation& anim, const TeethPhoto& teeth, const Rgba8Image& wall,
                          const TongueDb& tongue, const MouthDb& mouth, uint64_t seed) {
   const int W = 1440;
   const int face = 260, row_gap = 34;
@@ -155,7 +155,6 @@ Rgba8Image contact_sheet(const fs::path& dir, const Animation& anim, const Teeth
     }
     y += mouth_h + 6;
   }
-  (void)dir;
   Rgba8Image out(W, H);
   std::copy(sheet.data, sheet.data + out.px.size(), out.px.begin());
   return out;
@@ -259,7 +258,7 @@ DatasetReport make_dataset(const DatasetOptions& o, const DatasetProgress& progr
   t = Clock::now();
   say("contact.png");
   const Animation anim = load_animation(stage / "animation.glb", stage / "landmarks.json");
-  write_image_atomic(stage / "contact.png", contact_sheet(stage, anim, teeth, wall, tongue, mouth, seed));
+  write_image_atomic(stage / "contact.png", contact_sheet(anim, teeth, wall, tongue, mouth, seed));
   rep.seconds_contact = since(t);
 
   write_text_atomic(stage / "README.txt",
