@@ -20,6 +20,7 @@ find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenImageIO REQUIRED)  # image headers are read before decoding (size limits)
 find_package(TinyGLTF REQUIRED)     # glTF animations (synthetic speaker, loaders) and teeth models
+find_package(dlib REQUIRED)           # 68-point face landmarks on the teeth photo (shape predictor from libdlib-data)
 find_program(GLSLC glslc REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)  # checksums of packed databases
@@ -78,7 +79,7 @@ target_include_directories(innermouth_core SYSTEM PRIVATE ${POCKETSPHINX_INCLUDE
 target_link_libraries(innermouth_core
   PUBLIC Vulkan::Vulkan ${OpenCV_LIBS} glm::glm nlohmann_json::nlohmann_json Threads::Threads Eigen3::Eigen OpenImageIO::OpenImageIO
          TinyGLTF::TinyGLTF PkgConfig::XXHASH ${POCKETSPHINX_LIBRARIES} ${FLITE_LIBRARIES}
-  PRIVATE innermouth_warnings)
+  PRIVATE dlib::dlib innermouth_warnings)
 # The fast CPU reference picks AVX2 at run time (function multiversioning), so
 # the binaries run on any x86-64; INNERMOUTH_NATIVE tunes everything for this CPU.
 if(INNERMOUTH_NATIVE)

@@ -12,7 +12,7 @@ PACKAGES=(
   libglm-dev libopencv-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
   libtinygltf-dev libopenimageio-dev openimageio-tools
   libgtest-dev libgmock-dev
-  libdlib19.1 libdlib-data
+  libdlib19.1 libdlib-data libdlib-dev libblas-dev liblapack-dev
   libxxhash-dev
   flite1-dev pocketsphinx-testdata libpocketsphinx-dev pocketsphinx-en-us
 )
