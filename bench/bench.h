@@ -41,4 +41,7 @@ void bench_plan(const Options& opt, nlohmann::json& results);
 // same database from its PNG directory, side by side).
 void bench_db_load(const Options& opt, nlohmann::json& results, const std::string& pack, const std::string& dir);
 
+// Issue 5: the inner-mouth raster pass on the synthetic speaker, every frame.
+void bench_raster(const Options& opt, nlohmann::json& results, int width, int height);
+
 }  // namespace im::bench

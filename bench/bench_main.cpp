@@ -13,7 +13,7 @@
 using namespace im;
 
 int main(int argc, char** argv) {
-  CLI::App app{"innermouth-bench: patch-search and Poisson throughput, synthetic dataset and database loading (medians of --reps runs after a warm-up)"};
+  CLI::App app{"innermouth-bench: patch-search and Poisson throughput, synthetic dataset and database loading, the raster pass (medians of --reps runs after a warm-up)"};
   app.require_subcommand(1);
   bench::Options opt;
   std::string json_path;
@@ -39,6 +39,12 @@ int main(int argc, char** argv) {
   dl->add_option("--dir", dl_dir, "The same database as a directory, timed side by side");
   auto* pl = app.add_subcommand("plan", "Tongue planner: a 10-minute script (9,000 syllables) planned");
   common(pl);
+  auto* ra = app.add_subcommand("raster", "Inner-mouth raster pass (face, teeth, tongue, wall; colour + ids + depth "
+                                          "read back) on the synthetic speaker, every frame, two viewpoints");
+  common(ra);
+  int ra_w = 1280, ra_h = 720;
+  ra->add_option("--width", ra_w, "Frame width")->capture_default_str()->check(CLI::Range(16, 8192));
+  ra->add_option("--height", ra_h, "Frame height")->capture_default_str()->check(CLI::Range(16, 8192));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -66,6 +72,7 @@ int main(int argc, char** argv) {
     if (*ds) bench::bench_dataset(opt, doc["results"], ds_dir);
     if (*pl) bench::bench_plan(opt, doc["results"]);
     if (*dl) bench::bench_db_load(opt, doc["results"], dl_pack, dl_dir);
+    if (*ra) bench::bench_raster(opt, doc["results"], ra_w, ra_h);
     if (!json_path.empty()) write_text_atomic(json_path, doc.dump(2) + "\n");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "innermouth-bench: %s\n", e.what());

@@ -16,6 +16,18 @@ layout(location = 0) out vec4 out_colour;
 layout(location = 1) out uint out_id;
 
 void main() {
+  // Flag 8: back faces (the inside of a closed surface, seen through an
+  // opening such as the mouth) are a fixed dark red, as the synthetic
+  // speaker's software renderer shades them.
+  // Flag 16: the mesh's outside triangles are clockwise in the framebuffer.
+  if ((pc.flags & 8u) != 0u) {
+    bool outside = ((pc.flags & 16u) != 0u) ? !gl_FrontFacing : gl_FrontFacing;
+    if (!outside) {
+      out_colour = vec4(0.23, 0.07, 0.07, 1.0);
+      out_id = pc.object_id;
+      return;
+    }
+  }
   vec4 c = pc.colour;
   if ((pc.flags & 2u) != 0u) c *= texture(base_colour, v_uv);
   if ((pc.flags & 4u) != 0u && c.a < 0.5) discard;

@@ -14,5 +14,7 @@ using Runner = std::function<int()>;
 Runner setup_db(CLI::App& app);       // db check, db pack
 Runner setup_dataset(CLI::App& app);  // make-dataset
 Runner setup_plan(CLI::App& app);     // plan
+Runner setup_teeth(CLI::App& app);    // teeth
+Runner setup_preview(CLI::App& app);  // preview
 
 }  // namespace im::cli

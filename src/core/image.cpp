@@ -134,6 +134,10 @@ void write_grey_atomic(const fs::path& path, int width, int height, const uint8_
   imwrite_atomic(path, cv::Mat(height, width, CV_8UC1, const_cast<uint8_t*>(grey)));
 }
 
+void write_grey16_atomic(const fs::path& path, int width, int height, const uint16_t* grey) {
+  imwrite_atomic(path, cv::Mat(height, width, CV_16UC1, const_cast<uint16_t*>(grey)));
+}
+
 void write_text_atomic(const fs::path& path, const std::string& text) {
   fs::path tmp = temp_beside(path);
   {

@@ -44,6 +44,9 @@ void write_image_atomic(const std::filesystem::path& path, const Rgba8Image& img
 // Writes a single-channel 8-bit image (e.g. a mask) the same way.
 void write_grey_atomic(const std::filesystem::path& path, int width, int height, const uint8_t* grey);
 
+// Writes a single-channel 16-bit image (PNG) the same way.
+void write_grey16_atomic(const std::filesystem::path& path, int width, int height, const uint16_t* grey);
+
 // Writes text the same way (temp + rename).
 void write_text_atomic(const std::filesystem::path& path, const std::string& text);
 

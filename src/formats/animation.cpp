@@ -682,6 +682,22 @@ Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
       A.nodes_[c].parent = int(n);
     }
   }
+  // The first node with a perspective camera (glTF camera: looks down its -Z, +Y up).
+  for (size_t n = 0; n < model.nodes.size() && A.camera_node_ < 0; ++n) {
+    const int c = model.nodes[n].camera;
+    if (c < 0) continue;
+    const std::string cf = "cameras[" + std::to_string(c) + "]";
+    if (size_t(c) >= model.cameras.size()) rd.fail("nodes[" + std::to_string(n) + "].camera", "camera index out of range");
+    const tinygltf::Camera& cam = model.cameras[size_t(c)];
+    if (cam.type != "perspective") continue;
+    const double yfov = cam.perspective.yfov, zn = cam.perspective.znear;
+    if (!std::isfinite(yfov) || yfov <= 0 || yfov >= 3.14159) rd.fail(cf + ".perspective.yfov", "expected an angle in (0, pi) radians");
+    if (!std::isfinite(zn) || zn <= 0) rd.fail(cf + ".perspective.znear", "expected a positive number");
+    A.camera_node_ = int(n);
+    A.camera_yfov_ = float(yfov);
+    A.camera_znear_ = float(zn);
+    A.camera_aspect_ = cam.perspective.aspectRatio > 0 ? float(cam.perspective.aspectRatio) : 0.0f;
+  }
   for (size_t n = 0; n < A.nodes_.size(); ++n) {  // no cycles
     size_t steps = 0;
     for (int p = A.nodes_[n].parent; p >= 0; p = A.nodes_[p].parent)

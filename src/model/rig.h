@@ -36,7 +36,7 @@
 namespace im::model {
 
 struct RigOptions {
-  float upper_drop = 0.02f;         // eye units below the inner-lip midpoint
+  float upper_drop = 0.045f;        // eye units below the inner-lip midpoint (about 3 mm of incisor shows when the lips part)
   float depth_behind_lips = 0.10f;  // eye units behind the frontmost inner-lip vertex
   float overbite = 0.03f;           // lower tip this far ABOVE the upper tip (rows overlap), eye units
   float overjet = 0.04f;            // lower tip behind the upper tip, eye units

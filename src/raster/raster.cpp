@@ -5,7 +5,10 @@
 #include <cstring>
 #include <string>
 
+#include "formats/animation.h"
 #include "vk/check.h"
+#include "vk/compute.h"
+#include "vk/recorder.h"
 #include "vk/context.h"
 #include "vk/shaders.h"
 
@@ -16,6 +19,12 @@ using vk::VulkanError;
 static constexpr uint32_t kSetsPerPool = 64;
 static constexpr VkFormat kColourFormat = VK_FORMAT_R8G8B8A8_UNORM;
 static constexpr VkFormat kIdFormat = VK_FORMAT_R32_UINT;
+static constexpr uint32_t kStorageSets = 64;
+static constexpr VkDeviceSize kTongueSlot = 256;  // >= minStorageBufferOffsetAlignment (at most 256 by the spec)
+static constexpr uint32_t kMaxMorphTargets = 16;  // face_eval.glsl: vec4 weights[4]
+static constexpr size_t kFaceFrameHeader = 16 + 64;
+
+static void fill_pc(PushConstants& pc, const glm::mat4& m, uint32_t object_id, bool textured, const DrawStyle& style);
 
 Mesh make_quad(float x0, float y0, float x1, float y1, float z) {
   Mesh m;
@@ -129,21 +138,72 @@ Renderer::Renderer(const vk::Context& ctx, int width, int height, const Renderer
     fb.layers = 1;
     IM_VK_CHECK(vkCreateFramebuffer(d, &fb, nullptr, &framebuffer_));
 
-    VkDescriptorSetLayoutBinding b{0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT,
-                                   nullptr};
+    // Set 0: the base-colour texture (the tongue's vertex shader reads it too).
+    VkDescriptorSetLayoutBinding b{0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1,
+                                   VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, nullptr};
     VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     li.bindingCount = 1;
     li.pBindings = &b;
     IM_VK_CHECK(vkCreateDescriptorSetLayout(d, &li, nullptr, &set_layout_));
+    // Set 1: two storage buffers for the vertex stage (face: morph data +
+    // frame; tongue: its parameters twice).
+    VkDescriptorSetLayoutBinding sb[2] = {
+        {0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT, nullptr},
+        {1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT, nullptr}};
+    li.bindingCount = 2;
+    li.pBindings = sb;
+    IM_VK_CHECK(vkCreateDescriptorSetLayout(d, &li, nullptr, &storage_layout_));
+    VkDescriptorSetLayout sets[2] = {set_layout_, storage_layout_};
     VkPushConstantRange pr{VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(PushConstants)};
     VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-    pli.setLayoutCount = 1;
-    pli.pSetLayouts = &set_layout_;
+    pli.setLayoutCount = 2;
+    pli.pSetLayouts = sets;
     pli.pushConstantRangeCount = 1;
     pli.pPushConstantRanges = &pr;
     IM_VK_CHECK(vkCreatePipelineLayout(d, &pli, nullptr, &layout_));
+    {
+      VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kStorageSets * 2};
+      VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+      pi.maxSets = kStorageSets;
+      pi.poolSizeCount = 1;
+      pi.pPoolSizes = &size;
+      IM_VK_CHECK(vkCreateDescriptorPool(d, &pi, nullptr, &storage_pool_));
+    }
 
-    create_pipeline(opt);
+    frag_ = make_module(d, "raster_mesh.frag");
+    vert_ = make_module(d, "raster_mesh.vert");
+    face_vert_ = make_module(d, "raster_face.vert");
+    {
+      VkVertexInputBindingDescription vb{0, 5 * sizeof(float), VK_VERTEX_INPUT_RATE_VERTEX};
+      VkVertexInputAttributeDescription va[2] = {{0, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
+                                                 {1, 0, VK_FORMAT_R32G32_SFLOAT, 3 * sizeof(float)}};
+      VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+      vi.vertexBindingDescriptionCount = 1;
+      vi.pVertexBindingDescriptions = &vb;
+      vi.vertexAttributeDescriptionCount = 2;
+      vi.pVertexAttributeDescriptions = va;
+      pipeline_ = create_pipeline(opt, vert_, vi);
+    }
+    {
+      // Face attributes: uv (2 floats), joints (4 uints), weights (4 floats).
+      VkVertexInputBindingDescription vb{0, 10 * 4, VK_VERTEX_INPUT_RATE_VERTEX};
+      VkVertexInputAttributeDescription va[3] = {{1, 0, VK_FORMAT_R32G32_SFLOAT, 0},
+                                                 {2, 0, VK_FORMAT_R32G32B32A32_UINT, 8},
+                                                 {3, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 24}};
+      VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+      vi.vertexBindingDescriptionCount = 1;
+      vi.pVertexBindingDescriptions = &vb;
+      vi.vertexAttributeDescriptionCount = 3;
+      vi.pVertexAttributeDescriptions = va;
+      face_pipeline_ = create_pipeline(opt, face_vert_, vi);
+    }
+    opt_ = opt;  // the tongue's pipeline is made on its first draw_tongue()
+    tongue_params_ = vk::Buffer(ctx, size_t(kTongueSlot) * kMaxTongueDraws, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                vk::MemoryUse::Staging);
+    for (int k = 0; k < kMaxTongueDraws; ++k)
+      tongue_sets_.push_back(allocate_storage_set(tongue_params_.handle(), kTongueSlot * k,
+                                                  sizeof(model::TongueParams), tongue_params_.handle(),
+                                                  kTongueSlot * k, sizeof(model::TongueParams)));
 
     VkCommandPoolCreateInfo cpi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     cpi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
@@ -178,28 +238,19 @@ Renderer::Renderer(const vk::Context& ctx, int width, int height, const Renderer
   }
 }
 
-void Renderer::create_pipeline(const RendererOptions& opt) {
+VkPipeline Renderer::create_pipeline(const RendererOptions& opt, VkShaderModule vert,
+                                     const VkPipelineVertexInputStateCreateInfo& vi) {
   VkDevice d = ctx_.device();
-  vert_ = make_module(d, "raster_mesh.vert");
-  frag_ = make_module(d, "raster_mesh.frag");
   VkPipelineShaderStageCreateInfo stages[2]{};
   stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
   stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
-  stages[0].module = vert_;
+  stages[0].module = vert;
   stages[0].pName = "main";
   stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
   stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
   stages[1].module = frag_;
   stages[1].pName = "main";
 
-  VkVertexInputBindingDescription vb{0, 5 * sizeof(float), VK_VERTEX_INPUT_RATE_VERTEX};
-  VkVertexInputAttributeDescription va[2] = {{0, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
-                                             {1, 0, VK_FORMAT_R32G32_SFLOAT, 3 * sizeof(float)}};
-  VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
-  vi.vertexBindingDescriptionCount = 1;
-  vi.pVertexBindingDescriptions = &vb;
-  vi.vertexAttributeDescriptionCount = 2;
-  vi.pVertexAttributeDescriptions = va;
   VkPipelineInputAssemblyStateCreateInfo ia{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
   ia.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
   VkViewport vp{0, 0, float(width_), float(height_), 0.0f, 1.0f};
@@ -240,7 +291,33 @@ void Renderer::create_pipeline(const RendererOptions& opt) {
   gi.layout = layout_;
   gi.renderPass = pass_;
   gi.subpass = 0;
-  IM_VK_CHECK(vkCreateGraphicsPipelines(d, VK_NULL_HANDLE, 1, &gi, nullptr, &pipeline_));
+  VkPipeline p = VK_NULL_HANDLE;
+  IM_VK_CHECK(vkCreateGraphicsPipelines(d, VK_NULL_HANDLE, 1, &gi, nullptr, &p));
+  return p;
+}
+
+VkDescriptorSet Renderer::allocate_storage_set(VkBuffer b0, VkDeviceSize off0, VkDeviceSize size0, VkBuffer b1,
+                                               VkDeviceSize off1, VkDeviceSize size1) {
+  if (storage_sets_ == kStorageSets) throw VulkanError("raster: too many faces (descriptor pool exhausted)");
+  VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+  ai.descriptorPool = storage_pool_;
+  ai.descriptorSetCount = 1;
+  ai.pSetLayouts = &storage_layout_;
+  VkDescriptorSet set = VK_NULL_HANDLE;
+  IM_VK_CHECK(vkAllocateDescriptorSets(ctx_.device(), &ai, &set));
+  ++storage_sets_;
+  VkDescriptorBufferInfo bi[2] = {{b0, off0, size0}, {b1, off1, size1}};
+  VkWriteDescriptorSet w[2]{};
+  for (int k = 0; k < 2; ++k) {
+    w[k] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+    w[k].dstSet = set;
+    w[k].dstBinding = uint32_t(k);
+    w[k].descriptorCount = 1;
+    w[k].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    w[k].pBufferInfo = &bi[k];
+  }
+  vkUpdateDescriptorSets(ctx_.device(), 2, w, 0, nullptr);
+  return set;
 }
 
 VkDescriptorSet Renderer::allocate_set(VkImageView view) {
@@ -282,19 +359,29 @@ void Renderer::destroy() {
   if (queries_) vkDestroyQueryPool(d, queries_, nullptr);
   if (fence_) vkDestroyFence(d, fence_, nullptr);
   if (cmd_pool_) vkDestroyCommandPool(d, cmd_pool_, nullptr);
-  if (pipeline_) vkDestroyPipeline(d, pipeline_, nullptr);
-  if (vert_) vkDestroyShaderModule(d, vert_, nullptr);
-  if (frag_) vkDestroyShaderModule(d, frag_, nullptr);
+  if (storage_pool_) vkDestroyDescriptorPool(d, storage_pool_, nullptr);
+  storage_pool_ = VK_NULL_HANDLE;
+  for (VkPipeline* p : {&pipeline_, &face_pipeline_, &tongue_pipeline_}) {
+    if (*p) vkDestroyPipeline(d, *p, nullptr);
+    *p = VK_NULL_HANDLE;
+  }
+  for (VkShaderModule* m : {&vert_, &frag_, &face_vert_, &tongue_vert_}) {
+    if (*m) vkDestroyShaderModule(d, *m, nullptr);
+    *m = VK_NULL_HANDLE;
+  }
   if (layout_) vkDestroyPipelineLayout(d, layout_, nullptr);
   if (set_layout_) vkDestroyDescriptorSetLayout(d, set_layout_, nullptr);
+  if (storage_layout_) vkDestroyDescriptorSetLayout(d, storage_layout_, nullptr);
+  storage_layout_ = VK_NULL_HANDLE;
+  faces_.clear();
+  tongue_sets_.clear();
+  tongue_params_.reset();
   if (framebuffer_) vkDestroyFramebuffer(d, framebuffer_, nullptr);
   if (pass_) vkDestroyRenderPass(d, pass_, nullptr);
   queries_ = VK_NULL_HANDLE;
   fence_ = VK_NULL_HANDLE;
   cmd_pool_ = VK_NULL_HANDLE;
   cmd_ = VK_NULL_HANDLE;
-  pipeline_ = VK_NULL_HANDLE;
-  vert_ = frag_ = VK_NULL_HANDLE;
   layout_ = VK_NULL_HANDLE;
   set_layout_ = VK_NULL_HANDLE;
   framebuffer_ = VK_NULL_HANDLE;
@@ -343,24 +430,7 @@ void Renderer::draw(const Mesh& mesh, const glm::mat4& m, uint32_t object_id, in
   if (count % 3 != 0) throw VulkanError("raster: mesh index count is not a multiple of 3");
 
   Draw dr{};
-  std::memcpy(dr.pc.clip_from_model, &m[0][0], sizeof dr.pc.clip_from_model);  // column-major, as GLSL
-  for (int k = 0; k < 4; ++k) dr.pc.colour[k] = style.colour[k];
-  glm::vec3 l(0, 0, 1);
-  if (!style.unlit) {
-    // Headlight: the model-space direction of the ray through the image centre.
-    const glm::mat4 inv = glm::inverse(m);
-    glm::vec4 a = inv * glm::vec4(0, 0, 0, 1), b = inv * glm::vec4(0, 0, 1, 1);
-    glm::vec3 dir = glm::vec3(b) / b.w - glm::vec3(a) / a.w;
-    if (std::isfinite(dir.x) && std::isfinite(dir.y) && std::isfinite(dir.z) && glm::length(dir) > 0)
-      l = glm::normalize(dir);
-  }
-  dr.pc.light[0] = l.x;
-  dr.pc.light[1] = l.y;
-  dr.pc.light[2] = l.z;
-  dr.pc.light[3] = style.ambient;
-  dr.pc.object_id = object_id;
-  dr.pc.flags = (style.unlit ? kFlagUnlit : 0u) | (texture >= 0 ? kFlagTextured : 0u) |
-                (style.alpha_cutout ? kFlagAlphaCutout : 0u);
+  fill_pc(dr.pc, m, object_id, texture >= 0, style);
   dr.texture = texture;
   dr.first_index = uint32_t(indices_.size());
   dr.index_count = uint32_t(count);
@@ -374,6 +444,153 @@ void Renderer::draw(const Mesh& mesh, const glm::mat4& m, uint32_t object_id, in
     for (size_t i = 0; i < nv; ++i) indices_.push_back(uint32_t(i));
   else
     indices_.insert(indices_.end(), mesh.indices.begin(), mesh.indices.end());
+  draws_.push_back(dr);
+}
+
+static void fill_pc(PushConstants& pc, const glm::mat4& m, uint32_t object_id, bool textured, const DrawStyle& style) {
+  std::memcpy(pc.clip_from_model, &m[0][0], sizeof pc.clip_from_model);
+  for (int k = 0; k < 4; ++k) pc.colour[k] = style.colour[k];
+  glm::vec3 l(0, 0, 1);
+  if (!style.unlit) {
+    // Headlight: the model-space direction of the ray through the image centre.
+    const glm::mat4 inv = glm::inverse(m);
+    glm::vec4 a = inv * glm::vec4(0, 0, 0, 1), b = inv * glm::vec4(0, 0, 1, 1);
+    glm::vec3 dir = glm::vec3(b) / b.w - glm::vec3(a) / a.w;
+    if (std::isfinite(dir.x) && std::isfinite(dir.y) && std::isfinite(dir.z) && glm::length(dir) > 0)
+      l = glm::normalize(dir);
+  }
+  pc.light[0] = l.x;
+  pc.light[1] = l.y;
+  pc.light[2] = l.z;
+  pc.light[3] = style.ambient;
+  pc.object_id = object_id;
+  pc.flags = (style.unlit ? kFlagUnlit : 0u) | (textured ? kFlagTextured : 0u) |
+             (style.alpha_cutout ? kFlagAlphaCutout : 0u) | (style.dark_back_faces ? kFlagDarkBackFaces : 0u) |
+             (style.outside_clockwise ? kFlagOutsideCw : 0u);
+}
+
+// The face's buffers (face_eval.glsl's layout), shared by the renderer and
+// evaluate_face_gpu().
+static void pack_morph(const Animation& a, float* mp) {
+  const size_t n = a.vertex_count(), nt = a.morph_targets().size();
+  auto put = [&](size_t slot, const glm::vec3& v) {
+    mp[slot * 4 + 0] = v.x;
+    mp[slot * 4 + 1] = v.y;
+    mp[slot * 4 + 2] = v.z;
+    mp[slot * 4 + 3] = 0.0f;
+  };
+  for (size_t i = 0; i < n; ++i) put(i, a.base_positions()[i]);
+  for (size_t t = 0; t < nt; ++t)
+    for (size_t i = 0; i < n; ++i) put((t + 1) * n + i, a.morph_targets()[t][i]);
+}
+
+// 40 bytes a vertex: uv (2 floats), joints (4 uints), weights (4 floats).
+static void pack_attrs(const Animation& a, uint32_t joint_count, uint8_t* ap) {
+  const bool skinned = a.skinned();
+  for (size_t i = 0; i < a.vertex_count(); ++i) {
+    const glm::vec2 uv = a.uvs().empty() ? glm::vec2(0) : a.uvs()[i];
+    const glm::uvec4 j = skinned ? a.joints()[i] : glm::uvec4(0);
+    const glm::vec4 w = skinned ? a.weights()[i] : glm::vec4(0);
+    for (int c = 0; c < 4; ++c)
+      if (skinned && j[c] >= joint_count)
+        throw VulkanError("raster: face vertex " + std::to_string(i) + " uses a joint out of range");
+    std::memcpy(ap + i * 40, &uv, 8);
+    std::memcpy(ap + i * 40 + 8, &j, 16);
+    std::memcpy(ap + i * 40 + 24, &w, 16);
+  }
+}
+
+static size_t frame_bytes(uint32_t joint_count) { return kFaceFrameHeader + size_t(std::max<uint32_t>(joint_count, 1)) * 64; }
+
+static void pack_frame(const Animation& a, int frame, uint32_t joint_count, uint8_t* fp) {
+  const std::vector<float> w = a.morph_weights(frame);
+  const std::vector<glm::mat4> m = a.joint_matrices(frame);
+  if (m.size() != std::max<uint32_t>(joint_count, 1)) throw VulkanError("raster: joint count changed between frames");
+  const uint32_t head[4] = {uint32_t(a.vertex_count()), uint32_t(a.morph_targets().size()), uint32_t(m.size()),
+                            a.skinned() ? 1u : 0u};
+  std::memcpy(fp, head, 16);
+  float weights[16] = {};
+  for (size_t t = 0; t < w.size() && t < 16; ++t) weights[t] = w[t];
+  std::memcpy(fp + 16, weights, 64);
+  std::memcpy(fp + kFaceFrameHeader, m.data(), m.size() * 64);
+}
+
+int Renderer::add_face(const Animation& a) {
+  const size_t n = a.vertex_count();
+  if (n == 0 || a.triangles().empty()) throw VulkanError("raster: add_face needs a mesh with triangles");
+  const size_t nt = a.morph_targets().size();
+  if (nt > kMaxMorphTargets)
+    throw VulkanError("raster: the face has " + std::to_string(nt) + " morph targets; at most " +
+                      std::to_string(kMaxMorphTargets) + " are supported");
+  Face f;
+  f.vertex_count = uint32_t(n);
+  f.target_count = uint32_t(nt);
+  f.skinned = a.skinned();
+  f.joint_count = uint32_t(a.joint_matrices(0).size());  // 1 (the node's world) when unskinned
+  f.index_count = uint32_t(a.triangles().size());
+  f.morph = vk::Buffer(ctx_, (nt + 1) * n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);
+  pack_morph(a, static_cast<float*>(f.morph.mapped()));
+  f.attrs = vk::Buffer(ctx_, n * 40, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, vk::MemoryUse::Staging);
+  pack_attrs(a, f.joint_count, static_cast<uint8_t*>(f.attrs.mapped()));
+  f.indices = vk::Buffer(ctx_, f.index_count * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, vk::MemoryUse::Staging);
+  std::memcpy(f.indices.mapped(), a.triangles().data(), size_t(f.index_count) * 4);
+  f.frame = vk::Buffer(ctx_, frame_bytes(f.joint_count), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);
+  f.texture = a.texture().px.empty() ? -1 : add_texture(a.texture());
+  f.set = allocate_storage_set(f.morph.handle(), 0, VK_WHOLE_SIZE, f.frame.handle(), 0, VK_WHOLE_SIZE);
+  faces_.push_back(std::move(f));
+  return int(faces_.size()) - 1;
+}
+
+void Renderer::draw_face(int face, const Animation& a, int frame, const glm::mat4& clip_from_world,
+                         uint32_t object_id, const DrawStyle& style_in) {
+  if (face < 0 || face >= int(faces_.size())) throw VulkanError("raster: draw_face with unknown face " + std::to_string(face));
+  Face& f = faces_[size_t(face)];
+  if (f.drawn) throw VulkanError("raster: a face may be drawn once per render()");
+  if (a.vertex_count() != f.vertex_count) throw VulkanError("raster: draw_face with another animation than add_face's");
+  pack_frame(a, frame, f.joint_count, static_cast<uint8_t*>(f.frame.mapped()));
+  DrawStyle style = style_in;
+  style.colour *= a.base_color_factor();
+  Draw dr{};
+  fill_pc(dr.pc, clip_from_world, object_id, f.texture >= 0, style);
+  dr.texture = f.texture;
+  dr.first_index = 0;
+  dr.index_count = f.index_count;
+  dr.vertex_offset = 0;
+  dr.kind = Kind::kFace;
+  dr.face = face;
+  f.drawn = true;
+  draws_.push_back(dr);
+}
+
+void Renderer::draw_tongue(const model::TongueParams& p, int texture, const glm::mat4& clip_from_model,
+                           uint32_t object_id, const DrawStyle& style) {
+  if (texture < 0 || texture >= int(textures_.size()))
+    throw VulkanError("raster: draw_tongue needs a texture, got " + std::to_string(texture));
+  if (tongue_draws_ == kMaxTongueDraws) throw VulkanError("raster: too many tongue draws in one render()");
+  const vk::Image& img = textures_[size_t(texture)].image;
+  if (p.width < 2 || p.height < 2 || uint32_t(p.width) != img.width() || uint32_t(p.height) != img.height())
+    throw VulkanError("raster: draw_tongue: the parameters' grid is not the texture's size");
+  if (!tongue_pipeline_) {
+    tongue_vert_ = make_module(ctx_.device(), "raster_tongue.vert");
+    VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+    tongue_pipeline_ = create_pipeline(opt_, tongue_vert_, vi);
+  }
+  const int slot = tongue_draws_++;
+  std::memcpy(static_cast<uint8_t*>(tongue_params_.mapped()) + kTongueSlot * slot, &p, sizeof p);
+  Draw dr{};
+  fill_pc(dr.pc, clip_from_model, object_id, true, style);
+  dr.texture = texture;
+  dr.first_index = uint32_t(indices_.size());
+  const uint32_t W = uint32_t(p.width), H = uint32_t(p.height);
+  for (uint32_t j = 0; j + 1 < H; ++j)
+    for (uint32_t i = 0; i + 1 < W; ++i) {
+      const uint32_t a = j * W + i, b = a + 1, c = a + W, d = c + 1;
+      indices_.insert(indices_.end(), {a, c, b, b, c, d});
+    }
+  dr.index_count = uint32_t(indices_.size()) - dr.first_index;
+  dr.vertex_offset = 0;
+  dr.kind = Kind::kTongue;
+  dr.tongue = slot;
   draws_.push_back(dr);
 }
 
@@ -392,7 +609,7 @@ Frame Renderer::render(const glm::vec4& clear) {
   VkDevice d = ctx_.device();
   const size_t vbytes = vertices_.size() * sizeof(float), ibytes = indices_.size() * sizeof(uint32_t);
   if (!draws_.empty()) {
-    ensure_buffers(vbytes, ibytes);
+    ensure_buffers(std::max<size_t>(vbytes, 4), std::max<size_t>(ibytes, 4));
     std::memcpy(vertex_buf_.mapped(), vertices_.data(), vbytes);
     std::memcpy(index_buf_.mapped(), indices_.data(), ibytes);
   }
@@ -417,14 +634,35 @@ Frame Renderer::render(const glm::vec4& clear) {
   rb.pClearValues = cv;
   vkCmdBeginRenderPass(cmd_, &rb, VK_SUBPASS_CONTENTS_INLINE);
   if (!draws_.empty()) {
-    vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
-    VkBuffer vb = vertex_buf_.handle();
-    VkDeviceSize off = 0;
-    vkCmdBindVertexBuffers(cmd_, 0, 1, &vb, &off);
-    vkCmdBindIndexBuffer(cmd_, index_buf_.handle(), 0, VK_INDEX_TYPE_UINT32);
+    Kind bound = Kind::kMesh;
+    bool any = false;
     for (const Draw& dr : draws_) {
-      VkDescriptorSet set = dr.texture >= 0 ? textures_[size_t(dr.texture)].set : white_set_;
-      vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set, 0, nullptr);
+      if (!any || dr.kind != bound || dr.kind == Kind::kFace) {
+        // (Re)bind the pipeline and its geometry when the kind changes; each
+        // face has its own buffers.
+        vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_GRAPHICS,
+                          dr.kind == Kind::kMesh ? pipeline_ : dr.kind == Kind::kFace ? face_pipeline_ : tongue_pipeline_);
+        VkDeviceSize off = 0;
+        if (dr.kind == Kind::kMesh) {
+          VkBuffer vb = vertex_buf_.handle();
+          vkCmdBindVertexBuffers(cmd_, 0, 1, &vb, &off);
+          vkCmdBindIndexBuffer(cmd_, index_buf_.handle(), 0, VK_INDEX_TYPE_UINT32);
+        } else if (dr.kind == Kind::kFace) {
+          const Face& f = faces_[size_t(dr.face)];
+          VkBuffer vb = f.attrs.handle();
+          vkCmdBindVertexBuffers(cmd_, 0, 1, &vb, &off);
+          vkCmdBindIndexBuffer(cmd_, f.indices.handle(), 0, VK_INDEX_TYPE_UINT32);
+        } else {
+          vkCmdBindIndexBuffer(cmd_, index_buf_.handle(), 0, VK_INDEX_TYPE_UINT32);
+        }
+        bound = dr.kind;
+        any = true;
+      }
+      VkDescriptorSet sets[2] = {dr.texture >= 0 ? textures_[size_t(dr.texture)].set : white_set_, VK_NULL_HANDLE};
+      uint32_t nsets = 1;
+      if (dr.kind == Kind::kFace) sets[1] = faces_[size_t(dr.face)].set, nsets = 2;
+      if (dr.kind == Kind::kTongue) sets[1] = tongue_sets_[size_t(dr.tongue)], nsets = 2;
+      vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, nsets, sets, 0, nullptr);
       vkCmdPushConstants(cmd_, layout_, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                          sizeof(PushConstants), &dr.pc);
       vkCmdDrawIndexed(cmd_, dr.index_count, 1, dr.first_index, dr.vertex_offset, 0);
@@ -454,6 +692,8 @@ Frame Renderer::render(const glm::vec4& clear) {
   vertices_.clear();
   indices_.clear();
   draws_.clear();
+  tongue_draws_ = 0;
+  for (Face& fc : faces_) fc.drawn = false;
 
   Frame f;
   f.width = width_;
@@ -513,6 +753,38 @@ Rgba8Image fullscreen_quad_reference(const Rgba8Image& tex, int width, int heigh
       }
     }
   return out;
+}
+
+std::vector<glm::vec3> evaluate_face_gpu(const vk::Context& ctx, const Animation& a, int frame) {
+  const size_t n = a.vertex_count(), nt = a.morph_targets().size();
+  if (nt > kMaxMorphTargets) throw VulkanError("raster: too many morph targets");
+  const uint32_t joints = uint32_t(a.joint_matrices(0).size());
+  vk::Buffer morph(ctx, (nt + 1) * n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);
+  vk::Buffer fr(ctx, frame_bytes(joints), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);
+  std::vector<uint8_t> attrs(n * 40);
+  pack_morph(a, static_cast<float*>(morph.mapped()));
+  pack_frame(a, frame, joints, static_cast<uint8_t*>(fr.mapped()));
+  pack_attrs(a, joints, attrs.data());
+  vk::Buffer jb(ctx, n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);
+  vk::Buffer wb(ctx, n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);
+  vk::Buffer out(ctx, n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  for (size_t i = 0; i < n; ++i) {
+    std::memcpy(static_cast<uint8_t*>(jb.mapped()) + i * 16, attrs.data() + i * 40 + 8, 16);
+    std::memcpy(static_cast<uint8_t*>(wb.mapped()) + i * 16, attrs.data() + i * 40 + 24, 16);
+  }
+  const VkDescriptorType sb = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  vk::Kernel k(ctx, "face_eval.comp", {sb, sb, sb, sb, sb}, 0);
+  vk::Recorder rec(ctx);
+  rec.dispatch(k,
+               {vk::Binding::buffer_of(morph), vk::Binding::buffer_of(fr), vk::Binding::buffer_of(jb),
+                vk::Binding::buffer_of(wb), vk::Binding::buffer_of(out)},
+               nullptr, 0, uint32_t((n + 63) / 64));
+  std::vector<float> o(n * 4);
+  rec.download(out, o.data(), n * 16);
+  rec.submit();
+  std::vector<glm::vec3> p(n);
+  for (size_t i = 0; i < n; ++i) p[i] = glm::vec3(o[i * 4], o[i * 4 + 1], o[i * 4 + 2]);
+  return p;
 }
 
 }  // namespace im::raster

@@ -24,20 +24,21 @@
 #include <vector>
 
 #include "core/image.h"
+#include "core/mesh.h"
+#include "model/tongue_model.h"
 #include "vk/image.h"
 #include "vk/resources.h"
 
+namespace im {
+class Animation;
+}
 namespace im::vk {
 class Context;
 }
 
 namespace im::raster {
 
-struct Mesh {
-  std::vector<glm::vec3> positions;
-  std::vector<glm::vec2> uvs;         // empty (all zero) or one per position
-  std::vector<uint32_t> indices;      // triangle list; empty = positions in order
-};
+using Mesh = im::Mesh;  // core/mesh.h
 
 // Two triangles covering the axis-aligned rectangle (x0,y0)-(x1,y1) at depth
 // z; uv (0,0) at (x0,y0) and (1,1) at (x1,y1). With clip_from_model = identity
@@ -52,6 +53,8 @@ struct DrawStyle {
   glm::vec4 colour{1.0f};
   bool alpha_cutout = false;  // discard fragments whose alpha < 0.5
   float ambient = 0.3f;
+  bool dark_back_faces = false;  // back faces a fixed dark red (the inside of the head through the mouth)
+  bool outside_clockwise = false;  // the mesh's outside triangles appear clockwise in the framebuffer
 };
 
 struct Frame {
@@ -76,7 +79,7 @@ struct PushConstants {
   uint32_t flags;
 };
 static_assert(sizeof(PushConstants) == 104);
-enum : uint32_t { kFlagUnlit = 1, kFlagTextured = 2, kFlagAlphaCutout = 4 };
+enum : uint32_t { kFlagUnlit = 1, kFlagTextured = 2, kFlagAlphaCutout = 4, kFlagDarkBackFaces = 8, kFlagOutsideCw = 16 };
 
 class Renderer {
  public:
@@ -101,23 +104,56 @@ class Renderer {
   void draw(const Mesh& mesh, const glm::mat4& clip_from_model, uint32_t object_id, int texture,
             const DrawStyle& style);
 
+  // The glTF face of an animation, uploaded once (base positions and morph
+  // targets in a storage buffer, uv/joints/weights as vertex attributes,
+  // triangles, base-colour texture). Returns its handle for draw_face().
+  int add_face(const Animation& anim);
+  // Queues the face at `frame`: morph weights and joint matrices are taken
+  // from the animation now and the vertex shader (raster_face.vert,
+  // face_eval.glsl) morphs and skins every vertex. `clip_from_world`. A
+  // face may be drawn once per render().
+  void draw_face(int face, const Animation& anim, int frame, const glm::mat4& clip_from_world, uint32_t object_id,
+                 const DrawStyle& style);
+  // Queues the tongue: a grid of one vertex per texel of `texture` (which
+  // must have params.width x params.height), displaced in the vertex shader
+  // (raster_tongue.vert, tongue_eval.glsl). clip_from_model maps the lower
+  // teeth row space. At most kMaxTongueDraws per render().
+  static constexpr int kMaxTongueDraws = 8;
+  void draw_tongue(const model::TongueParams& params, int texture, const glm::mat4& clip_from_model,
+                   uint32_t object_id, const DrawStyle& style);
+
   // Clears, runs the queued draws in order, reads back all attachments (one
   // submit, waits) and forgets the draws.
   Frame render(const glm::vec4& clear_colour);
 
  private:
+  enum class Kind : uint8_t { kMesh, kFace, kTongue };
   struct Draw {
     PushConstants pc;
     int texture;
     uint32_t first_index, index_count;
     int32_t vertex_offset;
+    Kind kind = Kind::kMesh;
+    int face = -1;      // kFace: index in faces_
+    int tongue = -1;    // kTongue: slot in the tongue parameter buffer
+  };
+  struct Face {
+    vk::Buffer morph, attrs, indices, frame;  // frame: counts, weights, joints (host-visible)
+    uint32_t vertex_count = 0, index_count = 0, target_count = 0, joint_count = 0;
+    bool skinned = false;
+    int texture = -1;
+    VkDescriptorSet set = VK_NULL_HANDLE;  // set 1: morph + frame
+    bool drawn = false;                    // in the current render()
   };
   struct Texture {
     vk::Image image;
     VkDescriptorSet set;
   };
   void destroy();
-  void create_pipeline(const RendererOptions& opt);
+  VkPipeline create_pipeline(const RendererOptions& opt, VkShaderModule vert,
+                             const VkPipelineVertexInputStateCreateInfo& vi);
+  VkDescriptorSet allocate_storage_set(VkBuffer b0, VkDeviceSize off0, VkDeviceSize size0, VkBuffer b1,
+                                       VkDeviceSize off1, VkDeviceSize size1);
   VkDescriptorSet allocate_set(VkImageView view);
   void ensure_buffers(size_t vertex_bytes, size_t index_bytes);
 
@@ -132,7 +168,16 @@ class Renderer {
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
   VkShaderModule vert_ = VK_NULL_HANDLE, frag_ = VK_NULL_HANDLE;
-  VkPipeline pipeline_ = VK_NULL_HANDLE;
+  VkShaderModule face_vert_ = VK_NULL_HANDLE, tongue_vert_ = VK_NULL_HANDLE;
+  VkPipeline pipeline_ = VK_NULL_HANDLE, face_pipeline_ = VK_NULL_HANDLE, tongue_pipeline_ = VK_NULL_HANDLE;
+  VkDescriptorSetLayout storage_layout_ = VK_NULL_HANDLE;  // set 1: two storage buffers (vertex stage)
+  VkDescriptorPool storage_pool_ = VK_NULL_HANDLE;
+  uint32_t storage_sets_ = 0;
+  std::vector<Face> faces_;
+  vk::Buffer tongue_params_;  // kMaxTongueDraws slots of kTongueSlot bytes
+  std::vector<VkDescriptorSet> tongue_sets_;
+  int tongue_draws_ = 0;
+  RendererOptions opt_;
   std::vector<VkDescriptorPool> pools_;
   uint32_t sets_in_pool_ = 0;
   VkCommandPool cmd_pool_ = VK_NULL_HANDLE;
@@ -154,5 +199,10 @@ class Renderer {
 // linear sampler does. When the texture has the target's size this is the
 // texture itself.
 Rgba8Image fullscreen_quad_reference(const Rgba8Image& texture, int width, int height);
+
+// face_vertex() (shaders/face_eval.glsl, the face's vertex shader function)
+// run for every vertex by face_eval.comp over the buffers the renderer
+// fills: the GPU side of the test against Animation::positions(frame).
+std::vector<glm::vec3> evaluate_face_gpu(const vk::Context& ctx, const Animation& anim, int frame);
 
 }  // namespace im::raster

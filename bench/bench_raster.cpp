@@ -1,0 +1,98 @@
+// innermouth-bench raster: the inner-mouth raster pass of issue 5 (face
+// morphed and skinned in the vertex shader, ten-layer teeth, displaced
+// tongue, wall; colour + ids + depth read back) on the synthetic speaker,
+// frame after frame. Target: 1280x720 at >= 20 frames/s on lavapipe on the
+// 2-core machine, with the per-frame GPU time from timestamps.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "bench.h"
+#include "formats/animation.h"
+#include "formats/syllables.h"
+#include "formats/teeth.h"
+#include "model/teeth_model.h"
+#include "phonetics/planner.h"
+#include "preview/scene.h"
+#include "synth/dataset.h"
+#include "teeth/teeth.h"
+#include "tonguedb/tongue_db.h"
+#include "vk/context.h"
+
+namespace fs = std::filesystem;
+
+namespace im::bench {
+
+void bench_raster(const Options& opt, nlohmann::json& results, int width, int height) {
+  const fs::path dir = fs::temp_directory_path() / ("im-bench-raster-" + std::to_string(::getpid()));
+  struct Cleanup {
+    fs::path p;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(p, ec);
+    }
+  } cleanup{dir};
+  synth::DatasetOptions o;
+  o.out = dir / "ds";
+  o.mouth_images = 11;  // the mouth database is not used here
+  std::printf("raster: generating the synthetic speaker ...\n");
+  synth::make_dataset(o);
+  const Animation anim = load_animation(o.out / "animation.glb", o.out / "landmarks.json");
+  const TeethInput tin = load_teeth(o.out / "teeth.png", o.out / "teeth-landmarks.json");
+  const model::TeethModel teeth = model::build_teeth_model(teeth::extract_teeth(tin));
+  const TongueDb db = load_tongue_db(o.out / "tongue-db");
+  const phon::Plan plan = phon::plan_tongue(load_syllable_file(o.out / "syllables.txt", anim.frames()), anim.frames(),
+                                            phon::shapes_from_db(db));
+  const Rgba8Image wall = load_wall(o.out / "wall.png");
+
+  vk::ContextOptions co;
+  co.device = opt.device;
+  vk::Context ctx(co);
+  preview::SceneOptions so;
+  so.width = width;
+  so.height = height;
+  const auto t_setup = Clock::now();
+  preview::Scene scene(ctx, anim, teeth, db, plan, wall, so);
+  const double setup_ms = ms_since(t_setup);
+  const preview::View views[2] = {{}, {true, 30, 12}};
+  const char* view_names[2] = {"0,0", "30,12"};
+  const int frames = opt.quick ? 20 : anim.frames();
+  scene.render(frames / 2, views[0]);  // warm-up: the tongue pipeline, first uploads
+  for (int v = 0; v < 2; ++v) {
+    std::vector<double> gpu, wall_ms, setup;
+    for (int rep = 0; rep < opt.reps; ++rep)
+      for (int f = 0; f < frames; ++f) {
+        const auto t = Clock::now();
+        const preview::SceneFrame sf = scene.render(f, views[v]);
+        wall_ms.push_back(ms_since(t));
+        gpu.push_back(sf.raster.gpu_ms);
+        setup.push_back(sf.cpu_ms);
+      }
+    const double g = median(gpu), w = median(wall_ms);
+    std::sort(wall_ms.begin(), wall_ms.end());
+    const double p90 = wall_ms[size_t(0.9 * double(wall_ms.size() - 1))];
+    std::printf(
+        "raster %dx%d view %s on %s: %d frames x %d: GPU %.1f ms a frame (median, timestamps: render pass + "
+        "read-back copies), %.1f ms wall (median; p90 %.1f) = %.1f frames/s; host setup %.2f ms; scene setup %.0f "
+        "ms\n",
+        width, height, view_names[v], ctx.device_name().c_str(), frames, opt.reps, g, w, p90, 1000.0 / w,
+        median(setup), setup_ms);
+    results.push_back({{"bench", "raster"},
+                       {"width", width},
+                       {"height", height},
+                       {"view", view_names[v]},
+                       {"device", ctx.device_name()},
+                       {"frames", frames * opt.reps},
+                       {"gpu_ms_median", g},
+                       {"wall_ms_median", w},
+                       {"wall_ms_p90", p90},
+                       {"fps", 1000.0 / w},
+                       {"host_setup_ms_median", median(setup)},
+                       {"scene_setup_ms", setup_ms}});
+  }
+}
+
+}  // namespace im::bench

@@ -1,0 +1,264 @@
+#include "preview/scene.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <glm/gtc/matrix_transform.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+#include "phonetics/planner.h"
+#include "tonguedb/tongue_db.h"
+#include "vk/context.h"
+
+namespace im::preview {
+
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+constexpr float kDbCentreX = 120.5f, kDbCentreY = 93.0f, kDbHalfMouth = 62.0f;
+constexpr float kOrbitDistance = 7.1f;  // eye distances
+constexpr float kOrbitFovDeg = 20.0f;
+
+glm::mat3 translate2(float x, float y) {
+  glm::mat3 m(1.0f);
+  m[2] = glm::vec3(x, y, 1);
+  return m;
+}
+glm::mat3 rotate2(float a) {
+  glm::mat3 m(1.0f);
+  m[0] = glm::vec3(std::cos(a), std::sin(a), 0);
+  m[1] = glm::vec3(-std::sin(a), std::cos(a), 0);
+  return m;
+}
+glm::mat3 scale2(float s) {
+  glm::mat3 m(1.0f);
+  m[0][0] = s;
+  m[1][1] = s;
+  return m;
+}
+
+glm::vec3 centroid(const std::vector<glm::vec3>& v) {
+  glm::dvec3 c(0);
+  for (const glm::vec3& p : v) c += glm::dvec3(p);
+  return glm::vec3(c / double(std::max<size_t>(v.size(), 1)));
+}
+
+}  // namespace
+
+Mesh make_wall(const model::TeethModel& teeth, bool upper, float overlap) {
+  const model::TeethRowModel& row = upper ? teeth.upper : (teeth.lower.present ? teeth.lower : teeth.upper);
+  const float A = row.A, b0 = row.b[0], zc = row.centre_z;
+  const float rx = 1.2f * A, rz = 1.1f * b0;
+  const float ry = std::max(0.3f, 1.5f * std::max(std::fabs(row.Y1), std::fabs(row.Y0)));
+  const float sgn = upper ? 1.0f : -1.0f;  // the dome opens up (palate) or down (floor)
+  // theta: angle from the front (+Z) about the arch centre; the shell starts
+  // where it is 0.6 b0 in front of the centre (behind the canines) and closes
+  // at the back pole, so it never covers the front teeth.
+  const float theta0 = std::acos(std::min(1.0f, 0.6f * b0 / rz));
+  constexpr int kPhi = 32, kRows = 32, kSkirt = 3;
+  constexpr float kPi = 3.14159265358979f;
+  Mesh m;
+  const int cols = kSkirt + kPhi + 1 + kSkirt;
+  for (int r = 0; r <= kRows; ++r) {
+    const float theta = theta0 + (kPi - theta0) * float(r) / kRows;
+    const float z = zc + rz * std::cos(theta), scale = std::sin(theta);
+    for (int c = 0; c < cols; ++c) {
+      glm::vec3 p;
+      if (c < kSkirt) {  // the skirt on the -X side, hanging from the rim
+        const float h = overlap * float(kSkirt - c) / kSkirt;
+        p = {-rx * scale, -sgn * h, z};
+      } else if (c <= kSkirt + kPhi) {
+        const float phi = kPi * (1.0f - float(c - kSkirt) / kPhi);  // pi (-X) .. 0 (+X)
+        p = {rx * std::cos(phi) * scale, sgn * ry * std::sin(phi) * scale, z};
+      } else {
+        const float h = overlap * float(c - (kSkirt + kPhi)) / kSkirt;
+        p = {rx * scale, -sgn * h, z};
+      }
+      m.positions.push_back(p);
+      m.uvs.push_back({float(c) / float(cols - 1), float(r) / kRows});
+    }
+  }
+  for (int r = 0; r < kRows; ++r)
+    for (int c = 0; c + 1 < cols; ++c) {
+      const uint32_t a = uint32_t(r * cols + c), b = a + 1, d = a + uint32_t(cols), e = d + 1;
+      m.indices.insert(m.indices.end(), {a, d, b, b, d, e});
+    }
+  return m;
+}
+
+Scene::Scene(const vk::Context& ctx, const Animation& anim, const model::TeethModel& teeth, const TongueDb& db,
+             const phon::Plan& plan, const Rgba8Image& wall, const SceneOptions& opt)
+    : ctx_(ctx), anim_(anim), teeth_(teeth), db_(db), plan_(plan), opt_(opt), rig_(anim, opt.rig) {
+  if (!teeth.upper.present) throw InputError("teeth: the model has no upper row");
+  tongue_shape_ = model::tongue_shape(teeth);
+  darkest_ = db.darkest_set_mean();
+  brightest_ = db.brightest_set_mean();
+  r_ = std::make_unique<raster::Renderer>(ctx, opt.width, opt.height);
+  face_ = r_->add_face(anim);
+  upper_tex_ = r_->add_texture(teeth.upper.texture);
+  if (teeth.lower.present) lower_tex_ = r_->add_texture(teeth.lower.texture);
+  wall_tex_ = r_->add_texture(wall);
+  wall_upper_ = make_wall(teeth, true);
+  wall_lower_ = make_wall(teeth, false);
+
+  const Landmarks& lm = rig_.landmarks(rig_.rest_frame());
+  const model::HeadFrame h = model::head_frame(lm);
+  const glm::vec3 c = centroid(lm.inner_lip);
+  mouth_centre_head_ = glm::transpose(h.R) * (c - h.origin);
+  float lo = 1e30f, hi = -1e30f;
+  for (const glm::vec3& p : lm.inner_lip) {
+    const float x = glm::dot(p - h.origin, h.R[0]);
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+  mouth_half_width_ = std::max(1e-6f, (hi - lo) / 2);
+}
+
+Scene::~Scene() = default;
+
+Camera Scene::camera(int frame, const View& view) const {
+  Camera cam;
+  const float aspect = float(opt_.width) / float(opt_.height);
+  const float D = rig_.scale();
+  if (!view.orbit && anim_.has_camera()) {
+    cam.view = glm::inverse(anim_.camera_world(frame));
+    cam.proj = glm::perspectiveRH_ZO(anim_.camera_yfov(), aspect, anim_.camera_znear(), anim_.camera_znear() * 1e5f);
+  } else {
+    const int rest = rig_.rest_frame();
+    const model::HeadFrame h = model::head_frame(rig_.landmarks(rest));
+    const glm::vec3 target = h.origin + h.R * mouth_centre_head_;
+    const float yaw = glm::radians(view.yaw_deg), pitch = glm::radians(view.pitch_deg);
+    const glm::vec3 dir_head(std::sin(yaw) * std::cos(pitch), std::sin(pitch), std::cos(yaw) * std::cos(pitch));
+    const glm::vec3 eye = target + h.R * dir_head * (kOrbitDistance * D);
+    cam.view = glm::lookAtRH(eye, target, h.R[1]);
+    cam.proj = glm::perspectiveRH_ZO(glm::radians(kOrbitFovDeg), aspect, 0.5f * D, 50.0f * D);
+  }
+  cam.proj[1][1] *= -1.0f;  // Vulkan: y down
+  return cam;
+}
+
+MouthAlign Scene::align(int frame, const Camera& cam) const {
+  const model::HeadFrame h = model::head_frame(rig_.landmarks(frame));
+  const glm::vec3 c = h.origin + h.R * mouth_centre_head_;
+  const float W = float(opt_.width), H = float(opt_.height);
+  auto project = [&](const glm::vec3& p) {
+    const glm::vec4 q = cam.clip_from_world() * glm::vec4(p, 1.0f);
+    return glm::vec2((q.x / q.w + 1) * 0.5f * W, (q.y / q.w + 1) * 0.5f * H);
+  };
+  MouthAlign a;
+  a.centre_px = project(c);
+  const glm::vec4 cv = cam.view * glm::vec4(c, 1.0f);
+  const float depth = std::max(1e-9f, -cv.z);
+  const float f_px = std::fabs(cam.proj[1][1]) * 0.5f * H;
+  const float half_px = mouth_half_width_ * f_px / depth;
+  a.scale = kDbHalfMouth / std::max(1e-6f, half_px);
+  const glm::vec2 up = project(c + h.R[1] * (0.5f * rig_.scale())) - a.centre_px;
+  a.roll_rad = std::atan2(up.x, -up.y);
+  a.to_db = translate2(kDbCentreX, kDbCentreY) * scale2(a.scale) * rotate2(-a.roll_rad) *
+            translate2(-a.centre_px.x, -a.centre_px.y);
+  a.to_frame = glm::inverse(a.to_db);
+  return a;
+}
+
+glm::vec3 Scene::alveolar_in_lower(int frame) const {
+  // Behind the upper incisors, at the height of their gums' lower third.
+  const model::TeethRowModel& up = teeth_.upper;
+  const float z = up.centre_z + up.b[model::kTeethLayers - 1] - 0.06f;
+  const glm::vec3 p_up(0.0f, 0.35f * std::max(0.05f, up.Y1), z);
+  const glm::vec4 w = rig_.upper_world(frame) * glm::vec4(p_up, 1.0f);
+  return glm::vec3(glm::inverse(rig_.lower_world(frame)) * w);
+}
+
+SceneFrame Scene::render(int frame, const View& view) {
+  const auto t0 = std::chrono::steady_clock::now();
+  frame = std::clamp(frame, 0, std::max(0, anim_.frames() - 1));
+  SceneFrame out;
+  out.frame = frame;
+  out.camera = camera(frame, view);
+  const glm::mat4 clip = out.camera.clip_from_world();
+
+  raster::DrawStyle face;
+  face.unlit = !opt_.lit_face;
+  face.ambient = 0.35f;
+  face.dark_back_faces = true;
+  // glTF's counter-clockwise outside stays counter-clockwise in Vulkan's
+  // framebuffer under this y-flipped projection (checked by the tests: the
+  // face at rest shows no dark pixel).
+  face.outside_clockwise = false;
+  r_->draw_face(face_, anim_, frame, clip, kIdFace, face);
+
+  raster::DrawStyle teeth;
+  teeth.unlit = true;
+  teeth.alpha_cutout = true;
+  const glm::mat4 up = rig_.upper_world(frame), lo = rig_.lower_world(frame);
+  r_->draw(teeth_.upper.mesh, clip * up, kIdUpperTeeth, upper_tex_, teeth);
+  if (teeth_.lower.present) r_->draw(teeth_.lower.mesh, clip * lo, kIdLowerTeeth, lower_tex_, teeth);
+
+  raster::DrawStyle wall;
+  wall.unlit = true;
+  wall.colour = glm::vec4(glm::vec3(opt_.wall_brightness), 1.0f);
+  r_->draw(wall_upper_, clip * up, kIdWall, wall_tex_, wall);
+  r_->draw(wall_lower_, clip * lo, kIdWall, wall_tex_, wall);
+
+  if (frame < int(plan_.frames.size())) {
+    const model::TongueFrame tf = model::tongue_frame(plan_, db_, frame);
+    if (tf.image >= 0) {
+      auto it = tongue_tex_.find(tf.image);
+      if (it == tongue_tex_.end()) {
+        Rgba8Image img(db_.width, db_.height);
+        std::copy(db_.image(tf.image), db_.image(tf.image) + db_.image_bytes(), img.px.begin());
+        it = tongue_tex_.emplace(tf.image, r_->add_texture(img)).first;
+      }
+      out.tongue = model::pose_tongue(tongue_shape_, db_.image(tf.image), db_.width, db_.height, darkest_, brightest_,
+                                      tf.curl, alveolar_in_lower(frame));
+      raster::DrawStyle ts;
+      ts.unlit = true;
+      ts.alpha_cutout = true;
+      r_->draw_tongue(out.tongue, it->second, clip * lo, kIdTongue, ts);
+      out.tongue_image = tf.image;
+      out.curl = tf.curl;
+    }
+  }
+  out.upper_tip = rig_.upper_tip(frame);
+  out.lower_tip = rig_.lower_tip(frame);
+  out.align = align(frame, out.camera);
+  out.cpu_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  out.raster = r_->render(opt_.background);
+  out.mask.resize(out.raster.ids.size());
+  for (size_t i = 0; i < out.mask.size(); ++i) {
+    out.mask[i] = is_inner_mouth(out.raster.ids[i]) ? 255 : 0;
+    out.mask_pixels += out.mask[i] != 0;
+  }
+  return out;
+}
+
+// OpenCV's warpAffine maps integer pixel indices; ours are pixel centres at
+// +0.5: M_cv = T(-0.5) * M * T(+0.5).
+static cv::Mat cv_affine(const glm::mat3& m) {
+  const glm::mat3 c = translate2(-0.5f, -0.5f) * m * translate2(0.5f, 0.5f);
+  cv::Mat a(2, 3, CV_64F);
+  for (int r = 0; r < 2; ++r)
+    for (int k = 0; k < 3; ++k) a.at<double>(r, k) = double(c[k][r]);
+  return a;
+}
+
+Rgba8Image crop_to_db(const Rgba8Image& frame, const MouthAlign& a) {
+  Rgba8Image out(a.db_width, a.db_height);
+  cv::Mat src(frame.height, frame.width, CV_8UC4, const_cast<uint8_t*>(frame.px.data()));
+  cv::Mat dst(a.db_height, a.db_width, CV_8UC4, out.px.data());
+  cv::warpAffine(src, dst, cv_affine(a.to_frame), dst.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_REPLICATE);
+  return out;
+}
+
+std::vector<uint8_t> crop_mask_to_db(const std::vector<uint8_t>& mask, int width, int height, const MouthAlign& a) {
+  std::vector<uint8_t> out(size_t(a.db_width) * a.db_height);
+  cv::Mat src(height, width, CV_8UC1, const_cast<uint8_t*>(mask.data()));
+  cv::Mat dst(a.db_height, a.db_width, CV_8UC1, out.data());
+  cv::warpAffine(src, dst, cv_affine(a.to_frame), dst.size(), cv::INTER_NEAREST | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_CONSTANT, cv::Scalar(0));
+  return out;
+}
+
+}  // namespace im::preview
