@@ -109,8 +109,12 @@ TEST_F(Preview, FaceVertexShaderMatchesTheCpuEvaluation) {
   const Animation& a = *world().anim;
   ASSERT_TRUE(a.skinned());
   ASSERT_GE(a.morph_targets().size(), 5u);
-  for (int f : {0, 13, 22, widest_frame(), 57, a.frames() - 1}) {
-    const std::vector<glm::vec3> cpu = a.positions(f), gpu = raster::evaluate_face_gpu(ctx(), a, f);
+  const std::vector<int> frames = {0, 13, 22, widest_frame(), 57, a.frames() - 1};
+  const auto all = raster::evaluate_face_gpu(ctx(), a, frames);
+  ASSERT_EQ(all.size(), frames.size());
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const int f = frames[k];
+    const std::vector<glm::vec3> cpu = a.positions(f), &gpu = all[k];
     ASSERT_EQ(cpu.size(), gpu.size());
     float worst = 0;
     for (size_t i = 0; i < cpu.size(); ++i) worst = std::max(worst, glm::length(cpu[i] - gpu[i]));

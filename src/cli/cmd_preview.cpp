@@ -123,12 +123,7 @@ std::string tongue_file(const TongueDb& db, int image) {
 }  // namespace
 
 Runner setup_preview(CLI::App& app) {
-  struct Args {
-    std::string dataset, animation, landmarks, teeth, teeth_landmarks, syllables, tongue_db, wall, out, frames, view,
-        size = "1280x720", device;
-    bool force = false, quiet = false;
-  };
-  auto a = std::make_shared<Args>();
+  auto a = std::make_shared<PreviewArgs>();
   auto* c = app.add_subcommand(
       "preview", "Rasterise the quasi-3D teeth, tongue and wall inside the animated face (paper 5) and write, per "
                  "frame, DIR/colour/, mask/ (inner mouth between the lips), ids/, depth/ (16-bit), mouth/ and "
@@ -156,6 +151,12 @@ Runner setup_preview(CLI::App& app) {
 
   return [c, a]() -> int {
     if (!*c) return -1;
+    return run_preview(*a);
+  };
+}
+
+int run_preview(const PreviewArgs& args) {
+  auto a = std::make_shared<PreviewArgs>(args);
     if (!a->dataset.empty()) {
       for (const std::string* s : {&a->landmarks, &a->teeth, &a->teeth_landmarks, &a->syllables, &a->tongue_db, &a->wall})
         if (!s->empty()) throw UsageError("--dataset: give either --dataset or the inputs one by one, not both");
@@ -275,7 +276,6 @@ Runner setup_preview(CLI::App& app) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - tr).count(), gpu_total / n,
         out.out().c_str());
     return kExitOk;
-  };
 }
 
 }  // namespace im::cli

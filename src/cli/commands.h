@@ -6,6 +6,7 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <string>
 
 namespace im::cli {
 
@@ -16,5 +17,13 @@ Runner setup_dataset(CLI::App& app);  // make-dataset
 Runner setup_plan(CLI::App& app);     // plan
 Runner setup_teeth(CLI::App& app);    // teeth
 Runner setup_preview(CLI::App& app);  // preview
+
+// The preview command's arguments and body (the demo calls it too).
+struct PreviewArgs {
+  std::string dataset, animation, landmarks, teeth, teeth_landmarks, syllables, tongue_db, wall, out, frames, view,
+      size = "1280x720", device;
+  bool force = false, quiet = false;
+};
+int run_preview(const PreviewArgs& a);
 
 }  // namespace im::cli

@@ -183,7 +183,8 @@ int main(int argc, char** argv) {
   std::string demo_out = "out/demo";
   DetailArgs demo_args;
   auto* demo = app.add_subcommand("demo", "The main job on the embedded defaults: generate the synthetic speaker "
-                                          "(DIR/dataset, as make-dataset; see DIR/dataset/contact.png) and its tongue schedule (DIR/plan.json), build the real "
+                                          "(DIR/dataset, as make-dataset; see DIR/dataset/contact.png), its tongue schedule (DIR/plan.json) and the "
+                                          "inner-mouth preview of every frame (DIR/preview, as `preview --view 33,0`), build the real "
                                           "dlib example and run `detail` on it (result.png, before-after.png, nnf.csv)");
   demo->add_option("--out", demo_out, "Output directory")->capture_default_str();
   demo->add_option("--device", demo_args.device, "Vulkan device: name substring or index");
@@ -238,6 +239,22 @@ int main(int argc, char** argv) {
         std::string names;
         for (const auto& c : plan.combinations) names += (names.empty() ? "" : ", ") + c.name;
         std::fprintf(stderr, "innermouth: tongue schedule %s (%s)\n", (dir / "plan.json").c_str(), names.c_str());
+      }
+      // The quasi-3D inner mouth rasterised inside the animated face (paper 5).
+      if (demo_args.cpu) {
+        std::fprintf(stderr, "innermouth: --cpu: the inner-mouth preview is skipped (the raster pass runs on Vulkan only)\n");
+      } else {
+        cli::PreviewArgs pa;
+        pa.dataset = dopt.out.string();
+        pa.out = (dir / "preview").string();
+        pa.view = "33,0";  // the head is turned 33 degrees while it speaks: look at it from the front
+        pa.device = demo_args.device;
+        pa.force = true;
+        pa.quiet = true;
+        const int prc = cli::run_preview(pa);
+        if (prc != kExitOk) return prc;
+        std::fprintf(stderr, "innermouth: inner-mouth preview of every frame in %s (colour/, mask/, mouth/, ...)\n",
+                     pa.out.c_str());
       }
       demo_args.input = (dir / "query.png").string();
       demo_args.mask = (dir / "mask.png").string();

@@ -755,7 +755,8 @@ Rgba8Image fullscreen_quad_reference(const Rgba8Image& tex, int width, int heigh
   return out;
 }
 
-std::vector<glm::vec3> evaluate_face_gpu(const vk::Context& ctx, const Animation& a, int frame) {
+std::vector<std::vector<glm::vec3>> evaluate_face_gpu(const vk::Context& ctx, const Animation& a,
+                                                      const std::vector<int>& frames) {
   const size_t n = a.vertex_count(), nt = a.morph_targets().size();
   if (nt > kMaxMorphTargets) throw VulkanError("raster: too many morph targets");
   const uint32_t joints = uint32_t(a.joint_matrices(0).size());
@@ -763,7 +764,6 @@ std::vector<glm::vec3> evaluate_face_gpu(const vk::Context& ctx, const Animation
   vk::Buffer fr(ctx, frame_bytes(joints), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);
   std::vector<uint8_t> attrs(n * 40);
   pack_morph(a, static_cast<float*>(morph.mapped()));
-  pack_frame(a, frame, joints, static_cast<uint8_t*>(fr.mapped()));
   pack_attrs(a, joints, attrs.data());
   vk::Buffer jb(ctx, n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);
   vk::Buffer wb(ctx, n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);
@@ -774,17 +774,22 @@ std::vector<glm::vec3> evaluate_face_gpu(const vk::Context& ctx, const Animation
   }
   const VkDescriptorType sb = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
   vk::Kernel k(ctx, "face_eval.comp", {sb, sb, sb, sb, sb}, 0);
-  vk::Recorder rec(ctx);
-  rec.dispatch(k,
-               {vk::Binding::buffer_of(morph), vk::Binding::buffer_of(fr), vk::Binding::buffer_of(jb),
-                vk::Binding::buffer_of(wb), vk::Binding::buffer_of(out)},
-               nullptr, 0, uint32_t((n + 63) / 64));
-  std::vector<float> o(n * 4);
-  rec.download(out, o.data(), n * 16);
-  rec.submit();
-  std::vector<glm::vec3> p(n);
-  for (size_t i = 0; i < n; ++i) p[i] = glm::vec3(o[i * 4], o[i * 4 + 1], o[i * 4 + 2]);
-  return p;
+  std::vector<std::vector<glm::vec3>> result;
+  for (int frame : frames) {
+    pack_frame(a, frame, joints, static_cast<uint8_t*>(fr.mapped()));
+    vk::Recorder rec(ctx);
+    rec.dispatch(k,
+                 {vk::Binding::buffer_of(morph), vk::Binding::buffer_of(fr), vk::Binding::buffer_of(jb),
+                  vk::Binding::buffer_of(wb), vk::Binding::buffer_of(out)},
+                 nullptr, 0, uint32_t((n + 63) / 64));
+    std::vector<float> o(n * 4);
+    rec.download(out, o.data(), n * 16);
+    rec.submit();
+    std::vector<glm::vec3> p(n);
+    for (size_t i = 0; i < n; ++i) p[i] = glm::vec3(o[i * 4], o[i * 4 + 1], o[i * 4 + 2]);
+    result.push_back(std::move(p));
+  }
+  return result;
 }
 
 }  // namespace im::raster

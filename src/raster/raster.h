@@ -202,7 +202,9 @@ Rgba8Image fullscreen_quad_reference(const Rgba8Image& texture, int width, int h
 
 // face_vertex() (shaders/face_eval.glsl, the face's vertex shader function)
 // run for every vertex by face_eval.comp over the buffers the renderer
-// fills: the GPU side of the test against Animation::positions(frame).
-std::vector<glm::vec3> evaluate_face_gpu(const vk::Context& ctx, const Animation& anim, int frame);
+// fills: the GPU side of the test against Animation::positions(frame). One
+// vector of positions per frame asked for.
+std::vector<std::vector<glm::vec3>> evaluate_face_gpu(const vk::Context& ctx, const Animation& anim,
+                                                      const std::vector<int>& frames);
 
 }  // namespace im::raster

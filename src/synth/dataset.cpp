@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "core/error.h"
+#include "core/staged_dir.h"
 #include "core/image.h"
 #include "formats/animation.h"
 #include "formats/syllables.h"
@@ -167,30 +168,14 @@ DatasetReport make_dataset(const DatasetOptions& o, const DatasetProgress& progr
   if (o.mouth_images < 1 || o.mouth_images > 100000)
     throw UsageError("--mouth-images: expected 1..100000, got " + std::to_string(o.mouth_images));
   if (o.subjects < 1 || o.subjects > 64) throw UsageError("--subjects: expected 1..64, got " + std::to_string(o.subjects));
-  std::error_code ec;
-  const fs::path out = o.out.lexically_normal();
-  if (fs::exists(out, ec) && !o.force)
-    throw UsageError("--out: " + out.string() + " already exists; pass --force to replace it");
   auto say = [&](const std::string& s) {
     if (progress) progress(s);
   };
 
   DatasetReport rep;
   const auto t0 = Clock::now();
-  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
-  fs::create_directories(parent, ec);
-  const fs::path stage = parent / (out.filename().string() + ".partial-" + std::to_string(::getpid()));
-  fs::remove_all(stage, ec);
-  if (!fs::create_directories(stage, ec) || ec)
-    throw InputError(where(stage.string(), "", "cannot create the staging directory: " + ec.message()));
-  struct Cleanup {
-    fs::path p;
-    bool armed = true;
-    ~Cleanup() {
-      std::error_code e;
-      if (armed) fs::remove_all(p, e);
-    }
-  } cleanup{stage};
+  StagedDir staged(o.out, o.force);  // refuses an existing --out unless force
+  const fs::path stage = staged.path();
 
   const uint64_t seed = o.seed;
   const Speaker sp = make_speaker(seed);
@@ -269,22 +254,9 @@ DatasetReport make_dataset(const DatasetOptions& o, const DatasetProgress& progr
                         "person and must never be presented as real data.\nFormats: docs/formats.md of the "
                         "innermouth sources. Open contact.png for a look at everything.\n");
 
-  // Into place: the old directory (with --force) is moved aside first and
-  // removed only once the new one is in.
-  fs::path old;
-  if (fs::exists(out, ec)) {
-    old = parent / (out.filename().string() + ".old-" + std::to_string(::getpid()));
-    fs::remove_all(old, ec);
-    fs::rename(out, old, ec);
-    if (ec) throw InputError(where(out.string(), "", "cannot move the existing directory aside: " + ec.message()));
-  }
-  fs::rename(stage, out, ec);
-  if (ec) {
-    if (!old.empty()) fs::rename(old, out, ec);
-    throw InputError(where(out.string(), "", "cannot move the finished dataset into place: " + ec.message()));
-  }
-  cleanup.armed = false;
-  if (!old.empty()) fs::remove_all(old, ec);
+  // Into place (an existing --out, with force, is moved aside first and
+  // removed only once the new one is in).
+  staged.commit();
   rep.seconds_total = since(t0);
   return rep;
 }
