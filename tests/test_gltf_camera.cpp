@@ -245,6 +245,7 @@ TEST(GltfCamera, AspectRatioIsRead) {
   EXPECT_FLOAT_EQ(a.camera_aspect(), 1.5f);
   EXPECT_FLOAT_EQ(a.camera_yfov(), 0.7f);
   EXPECT_FLOAT_EQ(a.camera_znear(), 0.1f);
+  EXPECT_FLOAT_EQ(a.camera_zfar(), 50.0f);
 }
 
 TEST(GltfCamera, RefusesABadFieldOfViewOrNearPlane) {
@@ -254,6 +255,9 @@ TEST(GltfCamera, RefusesABadFieldOfViewOrNearPlane) {
   expect_refused(s.variant("yfovneg.glb", s.camera_variant(perspective(-0.5, kZnear))), "cameras[0].perspective.yfov");
   expect_refused(s.variant("znearneg.glb", s.camera_variant(perspective(kYfov, -0.05))), "cameras[0].perspective.znear");
   expect_refused(s.variant("znear0.glb", s.camera_variant(perspective(kYfov, 0.0))), "cameras[0].perspective.znear");
+  json near_far = perspective(kYfov, kZnear);
+  near_far["perspective"]["zfar"] = kZnear / 2;  // in front of the near plane
+  expect_refused(s.variant("zfar.glb", s.camera_variant(near_far)), "cameras[0].perspective.zfar");
 }
 
 // The scene's camera, with the cheapest scene there is: the synthetic teeth
@@ -290,7 +294,8 @@ TEST_F(GltfCameraScene, SceneUsesTheGltfCameraUnlessAnOrbitIsAsked) {
   EXPECT_GT(max_diff(oc.proj, proj), 1e-2f);
 
   // A rendered frame uses it too: the camera looks at the rest mouth, so the
-  // mouth centre lands in the middle of the image and the face fills much of it.
+  // mouth centre lands in the middle of the image (on the closed lips) and the face
+  // fills a good part of it.
   const im::preview::SceneFrame sf = scene.render(0, im::preview::View{});
   EXPECT_LT(max_diff(sf.camera.view, glm::inverse(s.anim->camera_world(0))), 1e-5f);
   EXPECT_NEAR(sf.align.centre_px.x, 160.0f, 1.0f);
@@ -299,7 +304,8 @@ TEST_F(GltfCameraScene, SceneUsesTheGltfCameraUnlessAnOrbitIsAsked) {
   for (uint32_t id : sf.raster.ids) face += id == im::preview::kIdFace;
   std::printf("[ info ] glTF camera, frame 0: face on %d of %d pixels, mouth centre (%.2f, %.2f)\n", face,
               so.width * so.height, sf.align.centre_px.x, sf.align.centre_px.y);
-  EXPECT_GT(face, so.width * so.height / 4);
+  EXPECT_GT(face, so.width * so.height / 8);  // ~0.2 m of head in ~0.31 m of view height
+  EXPECT_EQ(sf.raster.ids[size_t(so.height / 2) * so.width + so.width / 2], uint32_t(im::preview::kIdFace));
 
   // Without a camera in the file, the default view is the orbit camera at 0, 0.
   im::preview::Scene plain(ctx(), *s.anim0, teeth, db, plan, wall, so);

@@ -691,12 +691,16 @@ Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
     const tinygltf::Camera& cam = model.cameras[size_t(c)];
     if (cam.type != "perspective") continue;
     const double yfov = cam.perspective.yfov, zn = cam.perspective.znear;
-    if (!std::isfinite(yfov) || yfov <= 0 || yfov >= 3.14159) rd.fail(cf + ".perspective.yfov", "expected an angle in (0, pi) radians");
+    if (!std::isfinite(yfov) || yfov <= 0 || yfov >= 3.141592653589793) rd.fail(cf + ".perspective.yfov", "expected an angle in (0, pi) radians");
     if (!std::isfinite(zn) || zn <= 0) rd.fail(cf + ".perspective.znear", "expected a positive number");
     A.camera_node_ = int(n);
     A.camera_yfov_ = float(yfov);
     A.camera_znear_ = float(zn);
     A.camera_aspect_ = cam.perspective.aspectRatio > 0 ? float(cam.perspective.aspectRatio) : 0.0f;
+    const double zf = cam.perspective.zfar;  // 0: infinite (glTF)
+    if (!std::isfinite(zf) || zf < 0 || (zf > 0 && zf <= zn))
+      rd.fail(cf + ".perspective.zfar", "expected a number greater than znear (or none: infinite)");
+    A.camera_zfar_ = float(zf);
   }
   for (size_t n = 0; n < A.nodes_.size(); ++n) {  // no cycles
     size_t steps = 0;

@@ -80,13 +80,15 @@ class Animation {
 
   // The glTF camera: the first node with a perspective camera. Its world
   // transform (camera looks down its local -Z, +Y up) at a frame, the
-  // vertical field of view (radians), znear, and the aspect ratio (0: not
-  // given). has_camera() false: the file has none.
+  // vertical field of view (radians), znear, zfar and the aspect ratio (0:
+  // not given). has_camera() false: the file has none. The preview renders
+  // with the output's aspect ratio (the file's is reported only).
   bool has_camera() const { return camera_node_ >= 0; }
   glm::mat4 camera_world(int frame) const { return node_world(camera_node_, frame); }
   float camera_yfov() const { return camera_yfov_; }
   float camera_znear() const { return camera_znear_; }
   float camera_aspect() const { return camera_aspect_; }
+  float camera_zfar() const { return camera_zfar_; }  // 0: none given (infinite)
 
   // Area (m^2) of the inner lip polygon projected on the head's frontal
   // plane: spanned by the eye axis (right -> left eye) and the direction from
@@ -138,7 +140,7 @@ class Animation {
   std::vector<Node> nodes_;
   std::vector<Channel> channels_;
   int camera_node_ = -1;
-  float camera_yfov_ = 0, camera_znear_ = 0, camera_aspect_ = 0;
+  float camera_yfov_ = 0, camera_znear_ = 0, camera_aspect_ = 0, camera_zfar_ = 0;
   Rgba8Image texture_;
   glm::vec4 base_color_factor_{1};
   LandmarkIndices lm_;

@@ -123,7 +123,8 @@ Camera Scene::camera(int frame, const View& view) const {
   const float D = rig_.scale();
   if (!view.orbit && anim_.has_camera()) {
     cam.view = glm::inverse(anim_.camera_world(frame));
-    cam.proj = glm::perspectiveRH_ZO(anim_.camera_yfov(), aspect, anim_.camera_znear(), anim_.camera_znear() * 1e5f);
+    const float zfar = anim_.camera_zfar() > 0 ? anim_.camera_zfar() : anim_.camera_znear() * 1e5f;
+    cam.proj = glm::perspectiveRH_ZO(anim_.camera_yfov(), aspect, anim_.camera_znear(), zfar);
   } else {
     const int rest = rig_.rest_frame();
     const model::HeadFrame h = model::head_frame(rig_.landmarks(rest));

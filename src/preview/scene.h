@@ -8,7 +8,9 @@
 // Objects and their ids (Frame::ids): 1 face, 2 upper teeth, 3 lower teeth,
 // 4 tongue, 5 wall; 0 nothing. Mask: ids 2-5.
 //
-// Camera: the glTF's camera when the file has one and no view is asked for;
+// Camera: the glTF's camera when the file has one and no view is asked for
+// (its yfov, znear and zfar, or znear x 1e5 when it has none; the aspect
+// ratio is the output's);
 // otherwise an orbit camera aimed at the rest-frame mouth centre: at yaw =
 // pitch = 0 it looks at the face along -Z of the head's rest frame from 7.1
 // eye distances (vertical field of view 20 degrees: 2.5 eye distances fill

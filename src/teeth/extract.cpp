@@ -308,7 +308,11 @@ TeethExtraction extract_teeth(const TeethInput& in, const ExtractOptions& opt) {
     throw InputError(where(name, "teeth",
                            "no teeth found between the lips (" + std::to_string(total) +
                                " tooth-coloured pixels inside the inner lip contour, at least " +
-                               std::to_string(min_teeth) + " needed; the photo must show the teeth with the lips parted)"));
+                               std::to_string(min_teeth) + " needed; the photo must show the teeth with the lips parted" +
+                               (D < 60.0f ? "; the face is small here (eye distance " + std::to_string(int(std::lround(D))) +
+                                                " px): a closer photo, about 150 px or more between the eyes, works best"
+                                          : std::string()) +
+                               ")"));
 
   // ---- the split between the rows ---------------------------------------------
   const float xc_crop = ex.centre_x - float(c.ox);  // continuous crop x of the centre line
