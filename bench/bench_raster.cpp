@@ -62,23 +62,24 @@ void bench_raster(const Options& opt, nlohmann::json& results, int width, int he
   const int frames = opt.quick ? 20 : anim.frames();
   scene.render(frames / 2, views[0]);  // warm-up: the tongue pipeline, first uploads
   for (int v = 0; v < 2; ++v) {
-    std::vector<double> gpu, wall_ms, setup;
+    std::vector<double> gpu, pass, wall_ms, setup;
     for (int rep = 0; rep < opt.reps; ++rep)
       for (int f = 0; f < frames; ++f) {
         const auto t = Clock::now();
         const preview::SceneFrame sf = scene.render(f, views[v]);
         wall_ms.push_back(ms_since(t));
         gpu.push_back(sf.raster.gpu_ms);
+        pass.push_back(sf.raster.pass_ms);
         setup.push_back(sf.cpu_ms);
       }
     const double g = median(gpu), w = median(wall_ms);
     std::sort(wall_ms.begin(), wall_ms.end());
     const double p90 = wall_ms[size_t(0.9 * double(wall_ms.size() - 1))];
     std::printf(
-        "raster %dx%d view %s on %s: %d frames x %d: GPU %.1f ms a frame (median, timestamps: render pass + "
+        "raster %dx%d view %s on %s: %d frames x %d: GPU %.1f ms a frame (median, timestamps: render pass %.1f + "
         "read-back copies), %.1f ms wall (median; p90 %.1f) = %.1f frames/s; host setup %.2f ms; scene setup %.0f "
         "ms\n",
-        width, height, view_names[v], ctx.device_name().c_str(), frames, opt.reps, g, w, p90, 1000.0 / w,
+        width, height, view_names[v], ctx.device_name().c_str(), frames, opt.reps, g, median(pass), w, p90, 1000.0 / w,
         median(setup), setup_ms);
     results.push_back({{"bench", "raster"},
                        {"width", width},
@@ -87,6 +88,7 @@ void bench_raster(const Options& opt, nlohmann::json& results, int width, int he
                        {"device", ctx.device_name()},
                        {"frames", frames * opt.reps},
                        {"gpu_ms_median", g},
+                       {"render_pass_ms_median", median(pass)},
                        {"wall_ms_median", w},
                        {"wall_ms_p90", p90},
                        {"fps", 1000.0 / w},

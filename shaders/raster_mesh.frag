@@ -1,43 +1,4 @@
 #version 450
-layout(location = 0) in vec2 v_uv;
-layout(location = 1) in vec3 v_model;
-
-layout(push_constant) uniform PC {
-  mat4 clip_from_model;
-  vec4 colour;
-  vec4 light;
-  uint object_id;
-  uint flags;
-} pc;
-
-layout(set = 0, binding = 0) uniform sampler2D base_colour;
-
-layout(location = 0) out vec4 out_colour;
-layout(location = 1) out uint out_id;
-
-void main() {
-  // Flag 8: back faces (the inside of a closed surface, seen through an
-  // opening such as the mouth) are a fixed dark red, as the synthetic
-  // speaker's software renderer shades them.
-  // Flag 16: the mesh's outside triangles are clockwise in the framebuffer.
-  if ((pc.flags & 8u) != 0u) {
-    bool outside = ((pc.flags & 16u) != 0u) ? !gl_FrontFacing : gl_FrontFacing;
-    if (!outside) {
-      out_colour = vec4(0.23, 0.07, 0.07, 1.0);
-      out_id = pc.object_id;
-      return;
-    }
-  }
-  vec4 c = pc.colour;
-  if ((pc.flags & 2u) != 0u) c *= texture(base_colour, v_uv);
-  if ((pc.flags & 4u) != 0u && c.a < 0.5) discard;
-  if ((pc.flags & 1u) == 0u) {
-    // Flat two-sided Lambert with a headlight (the mesh carries no normals).
-    vec3 n = cross(dFdx(v_model), dFdy(v_model));
-    float len = length(n);
-    float d = len > 0.0 ? abs(dot(n / len, pc.light.xyz)) : 1.0;
-    c.rgb *= pc.light.w + (1.0 - pc.light.w) * d;
-  }
-  out_colour = c;
-  out_id = pc.object_id;
-}
+#extension GL_GOOGLE_include_directive : require
+#define RASTER_ALPHA_CUTOUT 1
+#include "raster_frag.glsl"

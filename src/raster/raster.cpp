@@ -171,6 +171,7 @@ Renderer::Renderer(const vk::Context& ctx, int width, int height, const Renderer
     }
 
     frag_ = make_module(d, "raster_mesh.frag");
+    opaque_frag_ = make_module(d, "raster_opaque.frag");
     vert_ = make_module(d, "raster_mesh.vert");
     face_vert_ = make_module(d, "raster_face.vert");
     {
@@ -182,7 +183,8 @@ Renderer::Renderer(const vk::Context& ctx, int width, int height, const Renderer
       vi.pVertexBindingDescriptions = &vb;
       vi.vertexAttributeDescriptionCount = 2;
       vi.pVertexAttributeDescriptions = va;
-      pipeline_ = create_pipeline(opt, vert_, vi);
+      pipeline_ = create_pipeline(opt, vert_, frag_, vi);
+      opaque_pipeline_ = create_pipeline(opt, vert_, opaque_frag_, vi);
     }
     {
       // Face attributes: uv (2 floats), joints (4 uints), weights (4 floats).
@@ -195,7 +197,7 @@ Renderer::Renderer(const vk::Context& ctx, int width, int height, const Renderer
       vi.pVertexBindingDescriptions = &vb;
       vi.vertexAttributeDescriptionCount = 3;
       vi.pVertexAttributeDescriptions = va;
-      face_pipeline_ = create_pipeline(opt, face_vert_, vi);
+      face_pipeline_ = create_pipeline(opt, face_vert_, opaque_frag_, vi);
     }
     opt_ = opt;  // the tongue's pipeline is made on its first draw_tongue()
     tongue_params_ = vk::Buffer(ctx, size_t(kTongueSlot) * kMaxTongueDraws, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
@@ -223,7 +225,7 @@ Renderer::Renderer(const vk::Context& ctx, int width, int height, const Renderer
     if (q[ctx.queue_family()].timestampValidBits != 0) {
       VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
       qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
-      qi.queryCount = 2;
+      qi.queryCount = 3;
       IM_VK_CHECK(vkCreateQueryPool(d, &qi, nullptr, &queries_));
     }
 
@@ -238,7 +240,7 @@ Renderer::Renderer(const vk::Context& ctx, int width, int height, const Renderer
   }
 }
 
-VkPipeline Renderer::create_pipeline(const RendererOptions& opt, VkShaderModule vert,
+VkPipeline Renderer::create_pipeline(const RendererOptions& opt, VkShaderModule vert, VkShaderModule frag,
                                      const VkPipelineVertexInputStateCreateInfo& vi) {
   VkDevice d = ctx_.device();
   VkPipelineShaderStageCreateInfo stages[2]{};
@@ -248,7 +250,7 @@ VkPipeline Renderer::create_pipeline(const RendererOptions& opt, VkShaderModule 
   stages[0].pName = "main";
   stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
   stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
-  stages[1].module = frag_;
+  stages[1].module = frag;
   stages[1].pName = "main";
 
   VkPipelineInputAssemblyStateCreateInfo ia{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
@@ -361,11 +363,11 @@ void Renderer::destroy() {
   if (cmd_pool_) vkDestroyCommandPool(d, cmd_pool_, nullptr);
   if (storage_pool_) vkDestroyDescriptorPool(d, storage_pool_, nullptr);
   storage_pool_ = VK_NULL_HANDLE;
-  for (VkPipeline* p : {&pipeline_, &face_pipeline_, &tongue_pipeline_}) {
+  for (VkPipeline* p : {&pipeline_, &opaque_pipeline_, &face_pipeline_, &tongue_pipeline_}) {
     if (*p) vkDestroyPipeline(d, *p, nullptr);
     *p = VK_NULL_HANDLE;
   }
-  for (VkShaderModule* m : {&vert_, &frag_, &face_vert_, &tongue_vert_}) {
+  for (VkShaderModule* m : {&vert_, &frag_, &opaque_frag_, &face_vert_, &tongue_vert_}) {
     if (*m) vkDestroyShaderModule(d, *m, nullptr);
     *m = VK_NULL_HANDLE;
   }
@@ -573,7 +575,7 @@ void Renderer::draw_tongue(const model::TongueParams& p, int texture, const glm:
   if (!tongue_pipeline_) {
     tongue_vert_ = make_module(ctx_.device(), "raster_tongue.vert");
     VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
-    tongue_pipeline_ = create_pipeline(opt_, tongue_vert_, vi);
+    tongue_pipeline_ = create_pipeline(opt_, tongue_vert_, frag_, vi);
   }
   const int slot = tongue_draws_++;
   std::memcpy(static_cast<uint8_t*>(tongue_params_.mapped()) + kTongueSlot * slot, &p, sizeof p);
@@ -619,7 +621,7 @@ Frame Renderer::render(const glm::vec4& clear) {
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   IM_VK_CHECK(vkBeginCommandBuffer(cmd_, &bi));
   if (queries_) {
-    vkCmdResetQueryPool(cmd_, queries_, 0, 2);
+    vkCmdResetQueryPool(cmd_, queries_, 0, 3);
     vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, 0);
   }
   VkClearValue cv[3]{};
@@ -634,14 +636,24 @@ Frame Renderer::render(const glm::vec4& clear) {
   rb.pClearValues = cv;
   vkCmdBeginRenderPass(cmd_, &rb, VK_SUBPASS_CONTENTS_INLINE);
   if (!draws_.empty()) {
-    Kind bound = Kind::kMesh;
-    bool any = false;
+    // Opaque draws use a fragment shader without discard, so that hidden
+    // fragments are rejected by an early depth test before shading; the face
+    // is opaque (its back faces are coloured, not discarded).
+    VkPipeline bound = VK_NULL_HANDLE;
+    Kind geometry = Kind::kMesh;
+    int geometry_face = -2;
     for (const Draw& dr : draws_) {
-      if (!any || dr.kind != bound || dr.kind == Kind::kFace) {
-        // (Re)bind the pipeline and its geometry when the kind changes; each
-        // face has its own buffers.
-        vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_GRAPHICS,
-                          dr.kind == Kind::kMesh ? pipeline_ : dr.kind == Kind::kFace ? face_pipeline_ : tongue_pipeline_);
+      const VkPipeline p = dr.kind == Kind::kFace     ? face_pipeline_
+                           : dr.kind == Kind::kTongue ? tongue_pipeline_
+                           : (dr.pc.flags & kFlagAlphaCutout) ? pipeline_
+                                                              : opaque_pipeline_;
+      if (p != bound) {
+        vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_GRAPHICS, p);
+        bound = p;
+      }
+      if (dr.kind != geometry || dr.face != geometry_face) {
+        // Each face has its own buffers; meshes share the renderer's and the
+        // tongue needs only the index buffer.
         VkDeviceSize off = 0;
         if (dr.kind == Kind::kMesh) {
           VkBuffer vb = vertex_buf_.handle();
@@ -655,8 +667,8 @@ Frame Renderer::render(const glm::vec4& clear) {
         } else {
           vkCmdBindIndexBuffer(cmd_, index_buf_.handle(), 0, VK_INDEX_TYPE_UINT32);
         }
-        bound = dr.kind;
-        any = true;
+        geometry = dr.kind;
+        geometry_face = dr.face;
       }
       VkDescriptorSet sets[2] = {dr.texture >= 0 ? textures_[size_t(dr.texture)].set : white_set_, VK_NULL_HANDLE};
       uint32_t nsets = 1;
@@ -669,6 +681,7 @@ Frame Renderer::render(const glm::vec4& clear) {
     }
   }
   vkCmdEndRenderPass(cmd_);
+  if (queries_) vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_ALL_GRAPHICS_BIT, queries_, 2);
   // The render pass leaves every attachment in TRANSFER_SRC_OPTIMAL.
   colour_.record_copy_to(cmd_, colour_read_);
   ids_.record_copy_to(cmd_, ids_read_);
@@ -724,10 +737,12 @@ Frame Renderer::render(const glm::vec4& clear) {
       }
   }
   if (queries_) {
-    uint64_t t[2] = {0, 0};
-    IM_VK_CHECK(vkGetQueryPoolResults(d, queries_, 0, 2, sizeof t, t, 8,
+    uint64_t t[3] = {0, 0, 0};
+    IM_VK_CHECK(vkGetQueryPoolResults(d, queries_, 0, 3, sizeof t, t, 8,
                                       VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
-    f.gpu_ms = double(t[1] - t[0]) * double(ctx_.props().limits.timestampPeriod) * 1e-6;
+    const double period = double(ctx_.props().limits.timestampPeriod) * 1e-6;
+    f.gpu_ms = double(t[1] - t[0]) * period;
+    f.pass_ms = double(t[2] - t[0]) * period;
   }
   return f;
 }

@@ -1,10 +1,15 @@
-// Offscreen raster pass on a Vulkan graphics pipeline (issue 5 item 4, the
-// foundation): one classic VkRenderPass with three attachments, colour
-// R8G8B8A8_UNORM, object id R32_UINT and depth (D32_SFLOAT or the first
-// supported depth format); the pipeline runs the embedded raster_mesh.vert /
-// raster_mesh.frag (position vec3 + uv vec2 per vertex; per-draw push
-// constants: clip-from-model, colour, headlight, object id, flags; one
-// combined image sampler, linear clamp-to-edge, for the base colour).
+// Offscreen raster pass on Vulkan graphics pipelines (issue 5 item 4): one
+// classic VkRenderPass with three attachments, colour R8G8B8A8_UNORM, object
+// id R32_UINT and depth (D32_SFLOAT or the first supported depth format).
+// Four pipelines share one layout (set 0: the base-colour texture, linear
+// clamp-to-edge; set 1: two storage buffers; per-draw push constants:
+// clip-from-model, colour, headlight, object id, flags):
+//   meshes   raster_mesh.vert + raster_mesh.frag (may discard: alpha cutout)
+//            or raster_opaque.frag (no discard: early depth test);
+//   the face raster_face.vert (morph targets + skinning, face_eval.glsl) +
+//            raster_opaque.frag;
+//   tongue   raster_tongue.vert (grid displaced by the image's luminance,
+//            tongue_eval.glsl) + raster_mesh.frag, made on first use.
 //
 // Conventions (Vulkan's): NDC x right, y DOWN (y = -1 is the top row), z in
 // [0, 1]; depth test LESS with writes, cleared to 1. Pixel (x, y) is sampled
@@ -63,6 +68,7 @@ struct Frame {
   std::vector<uint32_t> ids;  // width * height, row-major from the top; 0 = nothing drawn
   std::vector<float> depth;   // width * height, in [0, 1]; 1 = cleared
   double gpu_ms = -1;         // render pass + read-back copies, from timestamps (-1 when unsupported)
+  double pass_ms = -1;        // the render pass alone (the rest of gpu_ms is the copies)
 };
 
 struct RendererOptions {
@@ -150,7 +156,7 @@ class Renderer {
     VkDescriptorSet set;
   };
   void destroy();
-  VkPipeline create_pipeline(const RendererOptions& opt, VkShaderModule vert,
+  VkPipeline create_pipeline(const RendererOptions& opt, VkShaderModule vert, VkShaderModule frag,
                              const VkPipelineVertexInputStateCreateInfo& vi);
   VkDescriptorSet allocate_storage_set(VkBuffer b0, VkDeviceSize off0, VkDeviceSize size0, VkBuffer b1,
                                        VkDeviceSize off1, VkDeviceSize size1);
@@ -168,8 +174,10 @@ class Renderer {
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
   VkShaderModule vert_ = VK_NULL_HANDLE, frag_ = VK_NULL_HANDLE;
-  VkShaderModule face_vert_ = VK_NULL_HANDLE, tongue_vert_ = VK_NULL_HANDLE;
-  VkPipeline pipeline_ = VK_NULL_HANDLE, face_pipeline_ = VK_NULL_HANDLE, tongue_pipeline_ = VK_NULL_HANDLE;
+  VkShaderModule face_vert_ = VK_NULL_HANDLE, tongue_vert_ = VK_NULL_HANDLE, opaque_frag_ = VK_NULL_HANDLE;
+  // pipeline_: meshes that may discard (alpha cutout); opaque_pipeline_: the rest.
+  VkPipeline pipeline_ = VK_NULL_HANDLE, opaque_pipeline_ = VK_NULL_HANDLE, face_pipeline_ = VK_NULL_HANDLE,
+             tongue_pipeline_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout storage_layout_ = VK_NULL_HANDLE;  // set 1: two storage buffers (vertex stage)
   VkDescriptorPool storage_pool_ = VK_NULL_HANDLE;
   uint32_t storage_sets_ = 0;
