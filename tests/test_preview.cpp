@@ -227,6 +227,49 @@ TEST_F(Preview, MouthAlignmentMapsTheMouthCentreAndInverts) {
   EXPECT_NEAR(sy / n, 93.0, 30);
 }
 
+TEST_F(Preview, CropAndPasteBackRoundTrip) {
+  const int W = 640, H = 360;
+  preview::Scene& s = scene(W, H);
+  const preview::SceneFrame sf = s.render(widest_frame(), preview::View{true, 33, 0});
+  const Rgba8Image crop = preview::crop_to_db(sf.raster.colour, sf.align);
+  const std::vector<uint8_t> cmask = preview::crop_mask_to_db(sf.mask, W, H, sf.align);
+  // Paste a flat colour back: it lands exactly on the frame's mask (up to the
+  // nearest-neighbour resampling at the edge) and nowhere else.
+  Rgba8Image flat(crop.width, crop.height);
+  for (size_t i = 0; i < flat.px.size(); i += 4) flat.px[i] = 255, flat.px[i + 3] = 255;
+  const Rgba8Image out = preview::paste_from_db(sf.raster.colour, flat, cmask, sf.align);
+  int changed = 0, on_mask = 0, off_mask_changed = 0;
+  for (size_t i = 0; i < sf.mask.size(); ++i) {
+    const bool diff = !std::equal(out.px.begin() + i * 4, out.px.begin() + i * 4 + 4, sf.raster.colour.px.begin() + i * 4);
+    changed += diff;
+    on_mask += sf.mask[i] != 0;
+    if (diff && !sf.mask[i]) {
+      // Off the mask only next to it.
+      const int x = int(i % W), y = int(i / W);
+      bool near = false;
+      for (int dy = -3; dy <= 3 && !near; ++dy)
+        for (int dx = -3; dx <= 3 && !near; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          near = xx >= 0 && yy >= 0 && xx < W && yy < H && sf.mask[size_t(yy) * W + xx];
+        }
+      off_mask_changed += !near;
+    }
+  }
+  ASSERT_GT(on_mask, 200);
+  EXPECT_NEAR(double(changed), double(on_mask), 0.25 * on_mask);
+  EXPECT_EQ(off_mask_changed, 0);
+  // The crop itself pasted back reproduces the frame inside the mask, up to
+  // two bilinear resamplings.
+  const Rgba8Image same = preview::paste_from_db(sf.raster.colour, crop, cmask, sf.align);
+  double err = 0;
+  int n = 0;
+  for (size_t i = 0; i < sf.mask.size(); ++i)
+    if (sf.mask[i])
+      for (int c = 0; c < 3; ++c) err += std::abs(int(same.px[i * 4 + c]) - int(sf.raster.colour.px[i * 4 + c])), ++n;
+  EXPECT_LT(err / n, 12.0);
+  EXPECT_THROW(preview::paste_from_db(sf.raster.colour, Rgba8Image(10, 10), cmask, sf.align), InputError);
+}
+
 TEST_F(Preview, TipsFollowTheRig) {
   preview::Scene& s = scene(320, 180);
   for (int f : {0, 30, widest_frame()}) {

@@ -262,4 +262,25 @@ std::vector<uint8_t> crop_mask_to_db(const std::vector<uint8_t>& mask, int width
   return out;
 }
 
+Rgba8Image paste_from_db(const Rgba8Image& frame, const Rgba8Image& db_image, const std::vector<uint8_t>& db_mask,
+                         const MouthAlign& a) {
+  if (db_image.width != a.db_width || db_image.height != a.db_height ||
+      db_mask.size() != size_t(a.db_width) * a.db_height)
+    throw InputError("paste_from_db: the image and mask must be the mouth database's size (" +
+                     std::to_string(a.db_width) + "x" + std::to_string(a.db_height) + ")");
+  Rgba8Image back(frame.width, frame.height);
+  std::vector<uint8_t> m(size_t(frame.width) * frame.height);
+  cv::Mat src(a.db_height, a.db_width, CV_8UC4, const_cast<uint8_t*>(db_image.px.data()));
+  cv::Mat dst(frame.height, frame.width, CV_8UC4, back.px.data());
+  cv::warpAffine(src, dst, cv_affine(a.to_db), dst.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+  cv::Mat msrc(a.db_height, a.db_width, CV_8UC1, const_cast<uint8_t*>(db_mask.data()));
+  cv::Mat mdst(frame.height, frame.width, CV_8UC1, m.data());
+  cv::warpAffine(msrc, mdst, cv_affine(a.to_db), mdst.size(), cv::INTER_NEAREST | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_CONSTANT, cv::Scalar(0));
+  Rgba8Image out = frame;
+  for (size_t i = 0; i < m.size(); ++i)
+    if (m[i] > 127) std::copy(back.px.begin() + i * 4, back.px.begin() + i * 4 + 4, out.px.begin() + i * 4);
+  return out;
+}
+
 }  // namespace im::preview

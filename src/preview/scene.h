@@ -148,4 +148,12 @@ class Scene {
 Rgba8Image crop_to_db(const Rgba8Image& frame, const MouthAlign& a);
 std::vector<uint8_t> crop_mask_to_db(const std::vector<uint8_t>& mask, int width, int height, const MouthAlign& a);
 
+// The way back: `db_image` (in the mouth database's frame, e.g. what
+// Detailization made of crop_to_db's output) resampled into the frame
+// (bilinear, through to_db) and written over `frame` where `db_mask`
+// (resampled by nearest neighbour) is above 127; elsewhere the frame is
+// unchanged. Throws InputError when the sizes are not the database's.
+Rgba8Image paste_from_db(const Rgba8Image& frame, const Rgba8Image& db_image, const std::vector<uint8_t>& db_mask,
+                         const MouthAlign& a);
+
 }  // namespace im::preview
