@@ -1,6 +1,8 @@
 // The quasi-3D teeth model (see teeth_model.h).
 #include "model/teeth_model.h"
 
+#include "formats/glb_builder.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -106,48 +108,6 @@ TeethRowModel build_row(const teeth::TeethRow& r, float eye_px, const TeethModel
   return m;
 }
 
-// --- glb writer ---------------------------------------------------------------
-
-struct GlbBuilder {
-  std::vector<uint8_t> bin;
-  json views = json::array(), accessors = json::array();
-
-  int view(const void* data, size_t bytes, int target) {
-    while (bin.size() % 4) bin.push_back(0);
-    json v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", bytes}};
-    if (target) v["target"] = target;
-    const auto* p = static_cast<const uint8_t*>(data);
-    bin.insert(bin.end(), p, p + bytes);
-    views.push_back(v);
-    return int(views.size()) - 1;
-  }
-  int floats(const std::vector<float>& v, int comps, const char* type, bool minmax) {
-    const int vw = view(v.data(), v.size() * 4, 34962);
-    json acc = {{"bufferView", vw}, {"componentType", 5126}, {"count", v.size() / comps}, {"type", type}};
-    if (minmax) {
-      std::vector<float> mn(v.begin(), v.begin() + comps), mx = mn;
-      for (size_t i = 0; i < v.size(); ++i) {
-        mn[i % comps] = std::min(mn[i % comps], v[i]);
-        mx[i % comps] = std::max(mx[i % comps], v[i]);
-      }
-      json jmn = json::array(), jmx = json::array();
-      for (int c = 0; c < comps; ++c) {
-        jmn.push_back(double(mn[c]));
-        jmx.push_back(double(mx[c]));
-      }
-      acc["min"] = jmn;
-      acc["max"] = jmx;
-    }
-    accessors.push_back(acc);
-    return int(accessors.size()) - 1;
-  }
-  int indices(const std::vector<uint32_t>& idx) {
-    const int vw = view(idx.data(), idx.size() * 4, 34963);
-    accessors.push_back({{"bufferView", vw}, {"componentType", 5125}, {"count", idx.size()}, {"type", "SCALAR"}});
-    return int(accessors.size()) - 1;
-  }
-};
-
 std::vector<uint8_t> encode_png(const Rgba8Image& img) {
   cv::Mat rgba(img.height, img.width, CV_8UC4, const_cast<uint8_t*>(img.px.data()));
   cv::Mat bgra;
@@ -216,8 +176,8 @@ void write_teeth_gltf(const TeethModel& m, const std::filesystem::path& out, flo
       }
       std::vector<uint32_t> idx(row.mesh.indices.begin() + i0, row.mesh.indices.begin() + i1);
       for (uint32_t& i : idx) i -= vmin;
-      const int a_pos = g.floats(pos, 3, "VEC3", true);
-      const int a_uv = g.floats(uv, 2, "VEC2", false);
+      const int a_pos = g.floats(pos, 3, "VEC3", 34962, true);
+      const int a_uv = g.floats(uv, 2, "VEC2", 34962, false);
       const int a_idx = g.indices(idx);
       prims.push_back({{"attributes", {{"POSITION", a_pos}, {"TEXCOORD_0", a_uv}}},
                        {"indices", a_idx},
@@ -235,8 +195,6 @@ void write_teeth_gltf(const TeethModel& m, const std::filesystem::path& out, flo
     nodes.push_back(node);
     scene_nodes.push_back(int(nodes.size()) - 1);
   }
-  while (g.bin.size() % 4) g.bin.push_back(0);
-
   json doc;
   doc["asset"] = {{"version", "2.0"}, {"generator", "innermouth model::write_teeth_gltf"}};
   doc["scene"] = 0;
@@ -247,25 +205,8 @@ void write_teeth_gltf(const TeethModel& m, const std::filesystem::path& out, flo
   doc["samplers"] = json::array({{{"magFilter", 9729}, {"minFilter", 9729}, {"wrapS", 33071}, {"wrapT", 33071}}});
   doc["textures"] = textures;
   doc["images"] = images;
-  doc["accessors"] = g.accessors;
-  doc["bufferViews"] = g.views;
-  doc["buffers"] = json::array({{{"byteLength", g.bin.size()}}});
-
-  std::string js = doc.dump();
-  while (js.size() % 4) js.push_back(' ');
-  std::string glb;
-  auto put32 = [&](uint32_t v) {
-    for (int k = 0; k < 4; ++k) glb.push_back(char(uint8_t(v >> (8 * k))));
-  };
-  put32(0x46546C67u);  // "glTF"
-  put32(2);
-  put32(uint32_t(12 + 8 + js.size() + 8 + g.bin.size()));
-  put32(uint32_t(js.size()));
-  put32(0x4E4F534Au);  // "JSON"
-  glb += js;
-  put32(uint32_t(g.bin.size()));
-  put32(0x004E4942u);  // "BIN\0"
-  glb.append(reinterpret_cast<const char*>(g.bin.data()), g.bin.size());
+  const std::vector<uint8_t> bytes = g.finish(doc);
+  const std::string glb(bytes.begin(), bytes.end());
   write_text_atomic(out, glb);
 }
 

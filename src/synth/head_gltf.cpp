@@ -1,5 +1,7 @@
 #include "synth/head_gltf.h"
 
+#include "formats/glb_builder.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -417,46 +419,6 @@ struct Painter {
 
 // --- The binary buffer and accessors ------------------------------------------
 
-struct GlbBuilder {
-  std::vector<uint8_t> bin;
-  json views = json::array(), accessors = json::array();
-
-  int view(const void* data, size_t bytes, int target) {
-    while (bin.size() % 4) bin.push_back(0);
-    json v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", bytes}};
-    if (target) v["target"] = target;
-    const auto* p = static_cast<const uint8_t*>(data);
-    bin.insert(bin.end(), p, p + bytes);
-    views.push_back(v);
-    return int(views.size()) - 1;
-  }
-  // Float accessor of `comps` components (type name `type`) with min/max.
-  int floats(const std::vector<float>& v, int comps, const char* type, int target, bool minmax) {
-    const int vw = view(v.data(), v.size() * 4, target);
-    json acc = {{"bufferView", vw}, {"componentType", 5126}, {"count", v.size() / comps}, {"type", type}};
-    if (minmax) {
-      std::vector<float> mn(comps, 0), mx(comps, 0);
-      for (int c = 0; c < comps; ++c) { mn[c] = v[c]; mx[c] = v[c]; }
-      for (size_t i = 0; i < v.size(); ++i) {
-        mn[i % comps] = std::min(mn[i % comps], v[i]);
-        mx[i % comps] = std::max(mx[i % comps], v[i]);
-      }
-      json jmn = json::array(), jmx = json::array();
-      for (int c = 0; c < comps; ++c) { jmn.push_back(double(mn[c])); jmx.push_back(double(mx[c])); }
-      acc["min"] = jmn;
-      acc["max"] = jmx;
-    }
-    accessors.push_back(acc);
-    return int(accessors.size()) - 1;
-  }
-  int vec3s(const std::vector<glm::vec3>& v, int target, bool minmax) {
-    std::vector<float> f;
-    f.reserve(v.size() * 3);
-    for (const auto& p : v) { f.push_back(p.x); f.push_back(p.y); f.push_back(p.z); }
-    return floats(f, 3, "VEC3", target, minmax);
-  }
-};
-
 glm::quat head_quat(const HeadPose& h) {
   const double d2r = kPi / 180;
   const glm::dquat qy = glm::angleAxis(h.yaw_deg * d2r, dvec3(0, 1, 0));
@@ -752,11 +714,7 @@ HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyl
 
   // --- Buffers and JSON.
   GlbBuilder g;
-  const int a_idx = [&] {
-    const int vw = g.view(m.idx.data(), m.idx.size() * 4, 34963);
-    g.accessors.push_back({{"bufferView", vw}, {"componentType", 5125}, {"count", m.idx.size()}, {"type", "SCALAR"}});
-    return int(g.accessors.size()) - 1;
-  }();
+  const int a_idx = g.indices(m.idx);
   const int a_pos = g.vec3s(m.pos, 34962, true);
   const int a_nrm = g.vec3s(m.nrm, 34962, false);
   std::vector<float> uvf;
@@ -802,7 +760,6 @@ HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyl
   const int a_jrot = g.floats(jaw_rot, 4, "VEC4", 0, false);
   const int a_morph = g.floats(morph, 1, "SCALAR", 0, false);
   const int v_png = g.view(png.data(), png.size(), 0);
-  while (g.bin.size() % 4) g.bin.push_back(0);
 
   json names = json::array();
   for (const char* n : kHeadTargetNames) names.push_back(n);
@@ -838,26 +795,8 @@ HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyl
   channel(a_jrot, 2, "rotation");
   channel(a_morph, 0, "weights");
   doc["animations"] = json::array({{{"name", "speech"}, {"samplers", samplers}, {"channels", channels}}});
-  doc["accessors"] = g.accessors;
-  doc["bufferViews"] = g.views;
-  doc["buffers"] = json::array({{{"byteLength", g.bin.size()}}});
-
-  std::string js = doc.dump();
-  while (js.size() % 4) js.push_back(' ');
   HeadAsset out;
-  const uint32_t total = uint32_t(12 + 8 + js.size() + 8 + g.bin.size());
-  auto put32 = [&](uint32_t v) {
-    for (int k = 0; k < 4; ++k) out.glb.push_back(uint8_t(v >> (8 * k)));
-  };
-  put32(0x46546C67u);  // "glTF"
-  put32(2);
-  put32(total);
-  put32(uint32_t(js.size()));
-  put32(0x4E4F534Au);  // "JSON"
-  out.glb.insert(out.glb.end(), js.begin(), js.end());
-  put32(uint32_t(g.bin.size()));
-  put32(0x004E4942u);  // "BIN\0"
-  out.glb.insert(out.glb.end(), g.bin.begin(), g.bin.end());
+  out.glb = g.finish(doc);
   out.landmarks_json = lm.dump(2) + "\n";
   return out;
 }
