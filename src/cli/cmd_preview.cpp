@@ -156,51 +156,51 @@ Runner setup_preview(CLI::App& app) {
 }
 
 int run_preview(const PreviewArgs& args) {
-  auto a = std::make_shared<PreviewArgs>(args);
-    if (!a->dataset.empty()) {
-      for (const std::string* s : {&a->landmarks, &a->teeth, &a->teeth_landmarks, &a->syllables, &a->tongue_db, &a->wall})
+  PreviewArgs a = args;  // --dataset fills in the inputs
+    if (!a.dataset.empty()) {
+      for (const std::string* s : {&a.landmarks, &a.teeth, &a.teeth_landmarks, &a.syllables, &a.tongue_db, &a.wall})
         if (!s->empty()) throw UsageError("--dataset: give either --dataset or the inputs one by one, not both");
-      const fs::path d = a->dataset;
-      if (!fs::is_directory(d)) throw InputError(where(a->dataset, "", "not a directory"));
-      a->animation = (d / "animation.glb").string();
-      a->landmarks = (d / "landmarks.json").string();
-      a->teeth = (d / "teeth.png").string();
-      a->teeth_landmarks = (d / "teeth-landmarks.json").string();
-      a->syllables = (d / "syllables.txt").string();
-      a->tongue_db = (d / "tongue-db").string();
-      a->wall = (d / "wall.png").string();
+      const fs::path d = a.dataset;
+      if (!fs::is_directory(d)) throw InputError(where(a.dataset, "", "not a directory"));
+      a.animation = (d / "animation.glb").string();
+      a.landmarks = (d / "landmarks.json").string();
+      a.teeth = (d / "teeth.png").string();
+      a.teeth_landmarks = (d / "teeth-landmarks.json").string();
+      a.syllables = (d / "syllables.txt").string();
+      a.tongue_db = (d / "tongue-db").string();
+      a.wall = (d / "wall.png").string();
     } else {
       const std::pair<const char*, std::string*> need[] = {
-          {"--teeth", &a->teeth}, {"--syllables", &a->syllables}, {"--tongue-db", &a->tongue_db}, {"--wall", &a->wall}};
+          {"--teeth", &a.teeth}, {"--syllables", &a.syllables}, {"--tongue-db", &a.tongue_db}, {"--wall", &a.wall}};
       for (const auto& [name, v] : need)
         if (v->empty()) throw UsageError(std::string(name) + ": required with --animation (or give --dataset)");
     }
     int width = 0, height = 0;
-    parse_size(a->size, width, height);
+    parse_size(a.size, width, height);
     preview::View view;
-    parse_view(a->view, view);
+    parse_view(a.view, view);
     auto say = [&](const char* fmt, auto... args) {
-      if (!a->quiet) std::fprintf(stderr, fmt, args...);
+      if (!a.quiet) std::fprintf(stderr, fmt, args...);
     };
 
     const auto t0 = std::chrono::steady_clock::now();
-    const Animation anim = load_animation(a->animation, a->landmarks);
+    const Animation anim = load_animation(a.animation, a.landmarks);
     int first = 0, last = 0;
-    parse_frames(a->frames, anim.frames(), first, last);
-    StagedDir out(a->out, a->force);
-    const TeethInput tin = load_teeth(a->teeth, a->teeth_landmarks);
+    parse_frames(a.frames, anim.frames(), first, last);
+    StagedDir out(a.out, a.force);
+    const TeethInput tin = load_teeth(a.teeth, a.teeth_landmarks);
     const teeth::TeethExtraction ex = teeth::extract_teeth(tin);
     const model::TeethModel teeth = model::build_teeth_model(ex);
-    const auto syl = load_syllable_file(a->syllables, anim.frames());
-    const TongueDb db = load_tongue_db_any(a->tongue_db);
+    const auto syl = load_syllable_file(a.syllables, anim.frames());
+    const TongueDb db = load_tongue_db_any(a.tongue_db);
     const phon::Plan plan = phon::plan_tongue(syl, anim.frames(), phon::shapes_from_db(db));
-    const Rgba8Image wall = load_wall(a->wall);
+    const Rgba8Image wall = load_wall(a.wall);
     say("innermouth preview: %d frames of %s, teeth %s (%s), %zu tongue combinations; inputs read in %.1f s\n",
-        anim.frames(), a->animation.c_str(), a->teeth.c_str(), ex.lower.found ? "both rows" : "upper row only",
+        anim.frames(), a.animation.c_str(), a.teeth.c_str(), ex.lower.found ? "both rows" : "upper row only",
         plan.combinations.size(), std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
 
     vk::ContextOptions o;
-    o.device = a->device;
+    o.device = a.device;
     o.validation = std::getenv("INNERMOUTH_VALIDATION") ? vk::Validation::Required : vk::Validation::Off;
     vk::Context ctx(o);
     preview::SceneOptions so;
@@ -212,13 +212,13 @@ int run_preview(const PreviewArgs& args) {
     write_image_atomic(out / "teeth" / "upper.png", ex.upper.texture);
     if (ex.lower.found) write_image_atomic(out / "teeth" / "lower.png", ex.lower.texture);
     write_image_atomic(out / "teeth" / "overlay.png", teeth::draw_overlay(tin.image, ex));
-    write_text_atomic(out / "teeth" / "teeth.json", teeth_summary_json(ex, teeth, fs::path(a->teeth).filename().string()));
+    write_text_atomic(out / "teeth" / "teeth.json", teeth_summary_json(ex, teeth, fs::path(a.teeth).filename().string()));
     for (const char* sub : {"colour", "mask", "ids", "depth", "mouth", "mouth-mask"}) fs::create_directories(out / sub);
 
     nlohmann::ordered_json fj;
     fj["format"] = "innermouth-preview";
     fj["version"] = 1;
-    fj["animation"] = a->animation;
+    fj["animation"] = a.animation;
     fj["width"] = width;
     fj["height"] = height;
     fj["camera"] = view.orbit || !anim.has_camera() ? "orbit" : "gltf";
