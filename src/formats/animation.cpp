@@ -639,6 +639,14 @@ Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
           if (ww[c] != 0 && jj[c] >= nj) rd.fail(pf + ".attributes.JOINTS_0", "joint index out of range of the skin");
           if (ww[c] == 0) jj[c] = 0;
         }
+        // glTF: weights are not negative and sum to one (the validator's
+        // tolerance: 2e-3 for float weights). Otherwise skinning would grow or
+        // shrink the mesh silently.
+        const float sum = ww[0] + ww[1] + ww[2] + ww[3];
+        if (ww[0] < 0 || ww[1] < 0 || ww[2] < 0 || ww[3] < 0 || std::fabs(sum - 1.0f) > 2e-3f)
+          rd.fail(pf + ".attributes.WEIGHTS_0",
+                  "vertex " + std::to_string(i) + ": weights must be non-negative and sum to 1 (sum " +
+                      std::to_string(sum) + ")");
         A.joints_.push_back(jj);
         A.weights_.push_back(ww);
       }

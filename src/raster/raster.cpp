@@ -530,6 +530,7 @@ int Renderer::add_face(const Animation& a) {
   f.skinned = a.skinned();
   f.joint_count = uint32_t(a.joint_matrices(0).size());  // 1 (the node's world) when unskinned
   f.index_count = uint32_t(a.triangles().size());
+  f.source = &a;
   f.morph = vk::Buffer(ctx_, (nt + 1) * n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);
   pack_morph(a, static_cast<float*>(f.morph.mapped()));
   f.attrs = vk::Buffer(ctx_, n * 40, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, vk::MemoryUse::Staging);
@@ -548,7 +549,7 @@ void Renderer::draw_face(int face, const Animation& a, int frame, const glm::mat
   if (face < 0 || face >= int(faces_.size())) throw VulkanError("raster: draw_face with unknown face " + std::to_string(face));
   Face& f = faces_[size_t(face)];
   if (f.drawn) throw VulkanError("raster: a face may be drawn once per render()");
-  if (a.vertex_count() != f.vertex_count) throw VulkanError("raster: draw_face with another animation than add_face's");
+  if (&a != f.source) throw VulkanError("raster: draw_face with another animation than add_face's");
   pack_frame(a, frame, f.joint_count, static_cast<uint8_t*>(f.frame.mapped()));
   DrawStyle style = style_in;
   style.colour *= a.base_color_factor();

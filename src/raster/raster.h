@@ -112,7 +112,8 @@ class Renderer {
 
   // The glTF face of an animation, uploaded once (base positions and morph
   // targets in a storage buffer, uv/joints/weights as vertex attributes,
-  // triangles, base-colour texture). Returns its handle for draw_face().
+  // triangles, base-colour texture). Returns its handle for draw_face(),
+  // which must be given this same Animation object.
   int add_face(const Animation& anim);
   // Queues the face at `frame`: morph weights and joint matrices are taken
   // from the animation now and the vertex shader (raster_face.vert,
@@ -150,6 +151,7 @@ class Renderer {
     int texture = -1;
     VkDescriptorSet set = VK_NULL_HANDLE;  // set 1: morph + frame
     bool drawn = false;                    // in the current render()
+    const Animation* source = nullptr;     // the animation uploaded (draw_face must pass the same object)
   };
   struct Texture {
     vk::Image image;
