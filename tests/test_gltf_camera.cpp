@@ -167,17 +167,6 @@ void expect_refused(const fs::path& file, const std::string& field) {
   }
 }
 
-int run(const std::string& cmd, std::string& output) {
-  output.clear();
-  FILE* f = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (!f) return -1;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) output.append(buf, n);
-  const int st = ::pclose(f);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
-
 class GltfCameraScene : public im::test::VkTest {};
 
 }  // namespace
@@ -210,18 +199,9 @@ TEST(GltfCamera, ReadsThePerspectiveCameraAndItsNode) {
 
 TEST(GltfCamera, EditedFilePassesKhronosValidator) {
   const Shared& s = shared();
-  const fs::path src(INNERMOUTH_SOURCE_DIR);
-  const char* env = std::getenv("INNERMOUTH_NODE_MODULES");
-  const fs::path modules = env && *env ? fs::path(env) : src / "build" / "npm" / "node_modules";
-  ASSERT_TRUE(fs::exists(modules / "gltf-validator" / "package.json"))
-      << "the Khronos glTF validator is missing at " << modules << " (run tools/setup.sh)";
   std::string out;
-  ASSERT_EQ(run("node --version", out), 0) << "node is required for the validator test: " << out;
-  const int rc =
-      run("node \"" + (src / "tools" / "gltf_validate.mjs").string() + "\" \"" + s.with_camera.string() + "\"", out);
+  EXPECT_TRUE(im::test::khronos_validate(s.with_camera, out, " 0 errors"));
   std::printf("%s", out.c_str());
-  EXPECT_EQ(rc, 0) << out;
-  EXPECT_NE(out.find(" 0 errors"), std::string::npos) << out;
 }
 
 TEST(GltfCamera, NoPerspectiveCameraMeansNone) {

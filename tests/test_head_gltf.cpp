@@ -25,6 +25,7 @@
 #include "synth/sentence.h"
 #include "synth/soft_render.h"
 #include "synth/speaker.h"
+#include "test_support.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -150,17 +151,6 @@ fs::path sidecar_variant(const std::string& name, const std::function<void(json&
   return p;
 }
 
-int run(const std::string& cmd, std::string& output) {
-  output.clear();
-  FILE* f = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (!f) return -1;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) output.append(buf, n);
-  const int st = ::pclose(f);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
-
 float yaw_range_max(const im::Animation& a) {
   float m = -1e9f;
   for (int f = 0; f < a.frames(); ++f) m = std::max(m, a.head_yaw_deg(f));
@@ -188,21 +178,14 @@ TEST(HeadGltf, DeterministicBytes) {
 TEST(HeadGltf, PassesKhronosValidator) {
   const Shared& s = shared();
   const fs::path src(INNERMOUTH_SOURCE_DIR);
-  const char* env = std::getenv("INNERMOUTH_NODE_MODULES");
-  const fs::path modules = env && *env ? fs::path(env) : src / "build" / "npm" / "node_modules";
-  ASSERT_TRUE(fs::exists(modules / "gltf-validator" / "package.json"))
-      << "the Khronos glTF validator is missing at " << modules << " (run tools/setup.sh)";
   std::string out;
-  ASSERT_EQ(run("node --version", out), 0) << "node is required for the validator test: " << out;
-  const int rc = run("node \"" + (src / "tools" / "gltf_validate.mjs").string() + "\" \"" + s.glb.string() + "\"", out);
+  EXPECT_TRUE(im::test::khronos_validate(s.glb, out, " 0 errors, 0 warnings"));
   std::printf("%s", out.c_str());
-  EXPECT_EQ(rc, 0) << out;
-  EXPECT_NE(out.find(" 0 errors, 0 warnings"), std::string::npos) << out;
   // The script's own contract: a non-glTF file is an error (1), a missing one an I/O problem (2).
   const fs::path junk = s.dir / "junk.glb";
   write_text(junk, "not a gltf");
-  EXPECT_EQ(run("node \"" + (src / "tools" / "gltf_validate.mjs").string() + "\" \"" + junk.string() + "\"", out), 1) << out;
-  EXPECT_EQ(run("node \"" + (src / "tools" / "gltf_validate.mjs").string() + "\" \"" + (s.dir / "nope.glb").string() + "\"", out), 2) << out;
+  EXPECT_EQ(im::test::run_shell("node \"" + (src / "tools" / "gltf_validate.mjs").string() + "\" \"" + junk.string() + "\"", out), 1) << out;
+  EXPECT_EQ(im::test::run_shell("node \"" + (src / "tools" / "gltf_validate.mjs").string() + "\" \"" + (s.dir / "nope.glb").string() + "\"", out), 2) << out;
 }
 
 TEST(HeadGltf, LandmarksFromExtrasEqualSidecar) {

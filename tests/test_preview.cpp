@@ -165,7 +165,9 @@ TEST_F(Preview, OpenMouthShowsTeethTongueAndWallOnlyBetweenTheLips) {
   EXPECT_EQ(outside, 0);
   // Depth: the face in front of the inner mouth (depth test on).
   for (size_t i = 0; i < sf.raster.depth.size(); ++i)
-    if (sf.mask[i]) ASSERT_LT(sf.raster.depth[i], 1.0f);
+    if (sf.mask[i]) {
+      ASSERT_LT(sf.raster.depth[i], 1.0f);
+    }
 }
 
 TEST_F(Preview, TongueShowsOnItsScheduledFrames) {

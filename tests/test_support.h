@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <cstdlib>
 #include <fstream>
@@ -51,6 +52,41 @@ inline std::string slurp(const std::filesystem::path& p) {
   std::stringstream ss;
   ss << f.rdbuf();
   return ss.str();
+}
+
+// A shell command's exit status (-1 when it could not run or was killed)
+// and its stdout and stderr together.
+inline int run_shell(const std::string& cmd, std::string& output) {
+  output.clear();
+  FILE* f = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (!f) return -1;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) output.append(buf, n);
+  const int st = ::pclose(f);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+// The Khronos glTF validator (tools/gltf_validate.mjs with the npm package
+// tools/setup.sh pins into build/npm, or INNERMOUTH_NODE_MODULES) on a file:
+// success when it exits 0 and its report contains `expect` (" 0 errors" or
+// " 0 errors, 0 warnings"). A missing node or validator is a failure, not a
+// skip. `report` gets the validator's output.
+inline ::testing::AssertionResult khronos_validate(const std::filesystem::path& file, std::string& report,
+                                                   const std::string& expect = " 0 errors") {
+  const std::filesystem::path src(INNERMOUTH_SOURCE_DIR);
+  const char* env = std::getenv("INNERMOUTH_NODE_MODULES");
+  const std::filesystem::path modules = env && *env ? std::filesystem::path(env) : src / "build" / "npm" / "node_modules";
+  if (!std::filesystem::exists(modules / "gltf-validator" / "package.json"))
+    return ::testing::AssertionFailure() << "the Khronos glTF validator is missing at " << modules
+                                         << " (run tools/setup.sh)";
+  if (run_shell("node --version", report) != 0)
+    return ::testing::AssertionFailure() << "node is required for the validator test: " << report;
+  const int rc = run_shell("node \"" + (src / "tools" / "gltf_validate.mjs").string() + "\" \"" + file.string() + "\"", report);
+  if (rc != 0) return ::testing::AssertionFailure() << "validator exit " << rc << ": " << report;
+  if (report.find(expect) == std::string::npos)
+    return ::testing::AssertionFailure() << "the report lacks \"" << expect << "\": " << report;
+  return ::testing::AssertionSuccess() << report;
 }
 
 // The real innermouth binary, run through the shell with the validation

@@ -66,17 +66,6 @@ Inputs& inputs() {
 
 std::string q(const fs::path& p) { return "\"" + p.string() + "\""; }
 
-int run(const std::string& cmd, std::string& output) {
-  output.clear();
-  FILE* f = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (!f) return -1;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) output.append(buf, n);
-  const int st = ::pclose(f);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
-
 // Every entry of a directory, by name.
 std::vector<std::string> entries(const fs::path& d) {
   std::vector<std::string> v;
@@ -150,17 +139,9 @@ TEST(TeethCli, SyntheticPhotoWithLandmarksWritesEverything) {
   EXPECT_EQ(ov.height, 800);
 
   // teeth.glb passes the Khronos validator.
-  const fs::path src(INNERMOUTH_SOURCE_DIR);
-  const char* env = std::getenv("INNERMOUTH_NODE_MODULES");
-  const fs::path modules = env && *env ? fs::path(env) : src / "build" / "npm" / "node_modules";
-  ASSERT_TRUE(fs::exists(modules / "gltf-validator" / "package.json"))
-      << "the Khronos glTF validator is missing at " << modules << " (run tools/setup.sh)";
   std::string vout;
-  ASSERT_EQ(run("node --version", vout), 0) << "node is required for the validator test: " << vout;
-  const int rc = run("node " + q(src / "tools" / "gltf_validate.mjs") + " " + q(out / "teeth.glb"), vout);
+  EXPECT_TRUE(im::test::khronos_validate(out / "teeth.glb", vout, " 0 errors"));
   std::printf("%s", vout.c_str());
-  EXPECT_EQ(rc, 0) << vout;
-  EXPECT_NE(vout.find(" 0 errors"), std::string::npos) << vout;
 }
 
 TEST(TeethCli, SyntheticPhotoWithoutLandmarksUsesDlib) {

@@ -27,17 +27,6 @@ using im::model::kTeethLayers;
 
 namespace {
 
-int run_cmd(const std::string& cmd, std::string& output) {
-  output.clear();
-  FILE* f = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (!f) return -1;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) output.append(buf, n);
-  const int st = ::pclose(f);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
-
 // A row cut from an imaginary 517 x 389 photo: rectangle [x0, x1) x [y0, y1),
 // teeth as alpha-255 blobs with a few transparent margin columns.
 im::teeth::TeethRow make_row(int x0, int y0, int x1, int y1, glm::vec2 tip, int margin_l, int margin_r, uint32_t seed) {
@@ -273,16 +262,9 @@ TEST(TeethModel, GlbPassesValidatorAndRoundTrips) {
   EXPECT_EQ(files, 1);
 
   // The Khronos validator.
-  const fs::path src(INNERMOUTH_SOURCE_DIR);
-  const char* env = std::getenv("INNERMOUTH_NODE_MODULES");
-  const fs::path modules = env && *env ? fs::path(env) : src / "build" / "npm" / "node_modules";
-  ASSERT_TRUE(fs::exists(modules / "gltf-validator" / "package.json"))
-      << "the Khronos glTF validator is missing at " << modules << " (run tools/setup.sh)";
   std::string out;
-  const int rc = run_cmd("node \"" + (src / "tools" / "gltf_validate.mjs").string() + "\" \"" + glb.string() + "\"", out);
+  EXPECT_TRUE(im::test::khronos_validate(glb, out, " 0 errors, 0 warnings"));
   std::printf("%s", out.c_str());
-  EXPECT_EQ(rc, 0) << out;
-  EXPECT_NE(out.find(" 0 errors, 0 warnings"), std::string::npos) << out;
 
   // tinygltf round trip.
   tinygltf::TinyGLTF loader;
@@ -336,8 +318,7 @@ TEST(TeethModel, GlbPassesValidatorAndRoundTrips) {
   const TeethModel up = im::model::build_teeth_model(make_extraction(false), opt);
   const fs::path glb2 = dir.path() / "upper.glb";
   im::model::write_teeth_gltf(up, glb2);
-  const int rc2 = run_cmd("node \"" + (src / "tools" / "gltf_validate.mjs").string() + "\" \"" + glb2.string() + "\"", out);
-  EXPECT_EQ(rc2, 0) << out;
+  EXPECT_TRUE(im::test::khronos_validate(glb2, out, " 0 errors"));
   tinygltf::Model m2;
   ASSERT_TRUE(loader.LoadBinaryFromFile(&m2, &err, &warn, glb2.string())) << err;
   EXPECT_EQ(m2.meshes.size(), 1u);
