@@ -430,3 +430,42 @@ TEST(FaceSkinnedLoader, RefusesWeightsThatDoNotSumToOne) {
   write_glb(make_spec(77u), t.path() / "close.glb", 1.001f);
   EXPECT_NO_THROW(load_animation(t.path() / "close.glb", ""));
 }
+
+// A mirroring parent (negative determinant) reverses the winding (glTF), and
+// the renderer follows: with back faces shown dark, the mirrored sheet shows
+// the same side as the unmirrored one does, not the other.
+TEST_F(FaceUnskinned, MirroredNodeKeepsItsOutside) {
+  im::test::TempDir t("face-mirror");
+  Spec plain = make_spec(20240611u), mirrored = plain;
+  mirrored.parent = plain.parent * glm::scale(glm::mat4(1.0f), glm::vec3(-1.0f, 1.0f, 1.0f));
+  write_gltf(plain, t.path() / "plain.gltf");
+  write_gltf(mirrored, t.path() / "mirrored.gltf");
+  const Animation ap = load_animation(t.path() / "plain.gltf", ""), am = load_animation(t.path() / "mirrored.gltf", "");
+  constexpr int W = 96, H = 64;
+  auto dark_fraction = [&](const Animation& a) {
+    raster::Renderer r(ctx(), W, H);
+    const int face = r.add_face(a);
+    glm::vec3 centre(0.0f);
+    for (const glm::vec3& p : a.positions(0)) centre += p / float(kVerts);
+    const glm::mat4 view = glm::lookAtRH(centre + glm::vec3(0.0f, 0.0f, 0.35f), centre, glm::vec3(0, 1, 0));
+    glm::mat4 proj = glm::perspectiveRH_ZO(glm::radians(40.0f), float(W) / H, 0.05f, 10.0f);
+    proj[1][1] = -proj[1][1];
+    raster::DrawStyle style;
+    style.dark_back_faces = true;
+    r.draw_face(face, a, 0, proj * view, 1, style);
+    const raster::Frame fr = r.render({0, 0, 0, 1});
+    int covered = 0, dark = 0;
+    for (size_t i = 0; i < fr.ids.size(); ++i) {
+      if (fr.ids[i] != 1) continue;
+      ++covered;
+      const uint8_t* c = &fr.colour.px[i * 4];
+      dark += c[0] == 59 && c[1] == 18 && c[2] == 18;  // the back-face red (0.23, 0.07, 0.07)
+    }
+    EXPECT_GT(covered, 50);
+    return double(dark) / std::max(covered, 1);
+  };
+  const double d_plain = dark_fraction(ap), d_mirrored = dark_fraction(am);
+  // The sheet faces the camera one way or the other, all of it.
+  EXPECT_TRUE(d_plain < 0.05 || d_plain > 0.95) << d_plain;
+  EXPECT_NEAR(d_mirrored, d_plain, 0.05);
+}

@@ -553,6 +553,10 @@ void Renderer::draw_face(int face, const Animation& a, int frame, const glm::mat
   pack_frame(a, frame, f.joint_count, static_cast<uint8_t*>(f.frame.mapped()));
   DrawStyle style = style_in;
   style.colour *= a.base_color_factor();
+  // glTF: a mirroring world transform (negative determinant) reverses the
+  // winding, so the outside of a mirrored face turns the other way round.
+  const std::vector<glm::mat4> m = a.joint_matrices(frame);
+  if (glm::determinant(glm::mat3(m[0])) < 0.0f) style.outside_clockwise = !style.outside_clockwise;
   Draw dr{};
   fill_pc(dr.pc, clip_from_world, object_id, f.texture >= 0, style);
   dr.texture = f.texture;

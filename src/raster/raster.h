@@ -118,7 +118,9 @@ class Renderer {
   // Queues the face at `frame`: morph weights and joint matrices are taken
   // from the animation now and the vertex shader (raster_face.vert,
   // face_eval.glsl) morphs and skins every vertex. `clip_from_world`. A
-  // face may be drawn once per render().
+  // face may be drawn once per render(). style.outside_clockwise is flipped
+  // when the frame's transform (the node's world, or the first joint's
+  // matrix) mirrors, as glTF reverses the winding then.
   void draw_face(int face, const Animation& anim, int frame, const glm::mat4& clip_from_world, uint32_t object_id,
                  const DrawStyle& style);
   // Queues the tongue: a grid of one vertex per texel of `texture` (which
