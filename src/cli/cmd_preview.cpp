@@ -31,8 +31,6 @@ namespace fs = std::filesystem;
 
 namespace im::cli {
 
-std::string teeth_summary_json(const teeth::TeethExtraction& ex, const model::TeethModel& m, const std::string& image);
-
 namespace {
 
 // "A-B" (inclusive), "A" or "A-" (to the end).

@@ -27,3 +27,18 @@ struct PreviewArgs {
 int run_preview(const PreviewArgs& a);
 
 }  // namespace im::cli
+
+namespace im::teeth {
+struct TeethExtraction;
+}
+namespace im::model {
+struct TeethModel;
+}
+
+namespace im::cli {
+
+// teeth.json (docs/formats.md): the extraction and the model's numbers; by
+// `teeth` and in `preview`'s teeth/.
+std::string teeth_summary_json(const teeth::TeethExtraction& ex, const model::TeethModel& m, const std::string& image);
+
+}  // namespace im::cli
