@@ -44,19 +44,7 @@ bool have_faces() {
          fs::is_regular_file(kFaces / "testing_with_face_landmarks.xml");
 }
 
-template <class F>
-void expect_input_error(F f, std::initializer_list<std::string> parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const im::InputError& e) {
-    std::string msg = e.what();
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    for (const auto& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "wrong exception type: " << e.what();
-  }
-}
+using im::test::expect_input_error;
 
 // A synthetic face's <box> with a mouth at (cx, cy): outer lips on an ellipse
 // of half-width rx, inner lips on a smaller one; a quote character to use.

@@ -272,6 +272,17 @@ const std::vector<int> kFrames = {0, 15, 22, 30, 39};
 class FaceUnskinned : public im::test::VkTest {};
 class FaceSkinned : public im::test::VkTest {};
 
+// Clip from world for a camera 35 cm in front (+Z) of the face's rest
+// position, looking at it, +Y up (Vulkan: y down).
+glm::mat4 front_camera(const Animation& a, int W, int H) {
+  glm::vec3 centre(0.0f);
+  for (const glm::vec3& p : a.positions(0)) centre += p / float(kVerts);
+  const glm::mat4 view = glm::lookAtRH(centre + glm::vec3(0.0f, 0.0f, 0.35f), centre, glm::vec3(0, 1, 0));
+  glm::mat4 proj = glm::perspectiveRH_ZO(glm::radians(40.0f), float(W) / H, 0.05f, 10.0f);
+  proj[1][1] = -proj[1][1];
+  return proj * view;
+}
+
 }  // namespace
 
 TEST_F(FaceUnskinned, LoadsTheHandMadeFile) {
@@ -324,13 +335,7 @@ TEST_F(FaceUnskinned, RendersWithTheFaceRenderer) {
   constexpr int W = 96, H = 64;
   raster::Renderer r(ctx(), W, H);
   const int face = r.add_face(a);
-  // Look at the face's rest position from 35 cm in front (+Z), +Y up.
-  glm::vec3 centre(0.0f);
-  for (const glm::vec3& p : a.positions(0)) centre += p / float(kVerts);
-  const glm::mat4 view = glm::lookAtRH(centre + glm::vec3(0.0f, 0.0f, 0.35f), centre, glm::vec3(0, 1, 0));
-  glm::mat4 proj = glm::perspectiveRH_ZO(glm::radians(40.0f), float(W) / H, 0.05f, 10.0f);
-  proj[1][1] = -proj[1][1];  // Vulkan: y down
-  const glm::mat4 clip_from_world = proj * view;
+  const glm::mat4 clip_from_world = front_camera(a, W, H);
   raster::DrawStyle style;
   glm::vec2 centres[2];
   int n = 0;
@@ -445,14 +450,9 @@ TEST_F(FaceUnskinned, MirroredNodeKeepsItsOutside) {
   auto dark_fraction = [&](const Animation& a) {
     raster::Renderer r(ctx(), W, H);
     const int face = r.add_face(a);
-    glm::vec3 centre(0.0f);
-    for (const glm::vec3& p : a.positions(0)) centre += p / float(kVerts);
-    const glm::mat4 view = glm::lookAtRH(centre + glm::vec3(0.0f, 0.0f, 0.35f), centre, glm::vec3(0, 1, 0));
-    glm::mat4 proj = glm::perspectiveRH_ZO(glm::radians(40.0f), float(W) / H, 0.05f, 10.0f);
-    proj[1][1] = -proj[1][1];
     raster::DrawStyle style;
     style.dark_back_faces = true;
-    r.draw_face(face, a, 0, proj * view, 1, style);
+    r.draw_face(face, a, 0, front_camera(a, W, H), 1, style);
     const raster::Frame fr = r.render({0, 0, 0, 1});
     int covered = 0, dark = 0;
     for (size_t i = 0; i < fr.ids.size(); ++i) {

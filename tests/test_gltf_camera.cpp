@@ -154,17 +154,8 @@ float max_diff(const glm::mat4& a, const glm::mat4& b) {
 }
 
 void expect_refused(const fs::path& file, const std::string& field) {
-  try {
-    im::load_animation(file, {});
-    ADD_FAILURE() << "no InputError for " << file;
-  } catch (const im::InputError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find(file.filename().string()), std::string::npos) << m;
-    EXPECT_NE(m.find(field), std::string::npos) << m;
-    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "wrong exception type: " << e.what();
-  }
+  im::test::expect_input_error([&] { im::load_animation(file, {}); }, {file.filename().string(), field},
+                               "load_animation(" + file.string() + ")");
 }
 
 class GltfCameraScene : public im::test::VkTest {};

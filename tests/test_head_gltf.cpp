@@ -35,8 +35,9 @@ namespace {
 constexpr uint64_t kSeed = 7;
 
 struct Shared {
-  fs::path dir;
-  fs::path glb, sidecar;
+  im::test::TempDir tmp{"head"};  // removed at exit
+  fs::path dir = tmp.path();
+  fs::path glb = dir / "animation.glb", sidecar = dir / "landmarks.json";
   im::synth::HeadAsset asset;
   double gen_seconds = 0;
   im::Animation anim;
@@ -53,29 +54,16 @@ void write_text(const fs::path& p, const std::string& s) {
 
 // One generated asset for the whole file (generation is the slow part).
 Shared& shared() {
-  static Shared s = [] {
-    Shared r;
-    r.dir = fs::path(::testing::TempDir()) / ("innermouth_head_" + std::to_string(::getpid()));
-    fs::create_directories(r.dir);
+  static Shared s;
+  static const bool made = [] {
     const auto t0 = std::chrono::steady_clock::now();
-    r.asset = im::synth::make_head(kSeed, im::synth::make_speaker(kSeed), im::synth::demo_sentence(), im::synth::kFrames,
+    s.asset = im::synth::make_head(kSeed, im::synth::make_speaker(kSeed), im::synth::demo_sentence(), im::synth::kFrames,
                                    im::synth::kFps);
-    r.gen_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    r.glb = r.dir / "animation.glb";
-    r.sidecar = r.dir / "landmarks.json";
-    write_bytes(r.glb, r.asset.glb);
-    write_text(r.sidecar, r.asset.landmarks_json);
-    r.anim = im::load_animation(r.glb, r.sidecar);
-    return r;
+    s.gen_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    s.anim = im::test::write_and_load_head(s.dir, s.asset);
+    return true;
   }();
-  // The scratch directory goes at exit.
-  static struct Cleanup {
-    fs::path dir;
-    ~Cleanup() {
-      std::error_code ec;
-      fs::remove_all(dir, ec);
-    }
-  } cleanup{s.dir};
+  (void)made;
   return s;
 }
 

@@ -58,16 +58,7 @@ void write_manifest(const fs::path& dir, const json& j) { write_file(dir / "mani
 
 // Loads and expects an InputError whose message has all `parts` and no newline.
 void expect_error(const fs::path& dir, std::initializer_list<std::string> parts) {
-  try {
-    im::load_mouth_db(dir);
-    ADD_FAILURE() << "load_mouth_db(" << dir << ") did not throw";
-  } catch (const im::InputError& e) {
-    std::string msg = e.what();
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    for (const auto& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "wrong exception type: " << e.what();
-  }
+  im::test::expect_input_error([&] { im::load_mouth_db(dir); }, parts, "load_mouth_db(" + dir.string() + ")");
 }
 
 // A valid database of n images in a temp dir, whose manifest each test edits.

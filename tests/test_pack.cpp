@@ -53,15 +53,9 @@ fs::path make_pack(const TempDir& t, const im::MouthDb& db) {
 }
 
 void expect_refused(const fs::path& p, std::initializer_list<std::string> parts) {
-  try {
-    im::load_mouth_db(p);
-    ADD_FAILURE() << "load_mouth_db(" << p << ") did not throw";
-  } catch (const im::InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    EXPECT_NE(msg.find(p.string()), std::string::npos) << msg;
-    for (const auto& s : parts) EXPECT_NE(msg.find(s), std::string::npos) << "'" << s << "' not in: " << msg;
-  }
+  std::vector<std::string> all(parts);
+  all.push_back(p.string());
+  im::test::expect_input_error([&] { im::load_mouth_db(p); }, all, "load_mouth_db(" + p.string() + ")");
 }
 
 }  // namespace

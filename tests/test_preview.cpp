@@ -39,7 +39,8 @@ namespace {
 // One small synthetic dataset (11 mouth images: the mouth database is not
 // used here) and everything the scene needs, for the whole file.
 struct World {
-  fs::path dir;
+  im::test::TempDir tmp{"preview"};  // removed at exit
+  fs::path dir = tmp.path();
   std::unique_ptr<Animation> anim;
   TeethInput teeth_in;
   teeth::TeethExtraction ex;
@@ -50,33 +51,25 @@ struct World {
 };
 
 World& world() {
-  static World* w = [] {
-    auto* r = new World;
-    r->dir = fs::temp_directory_path() / ("im-test-preview-" + std::to_string(::getpid()));
-    fs::remove_all(r->dir);
+  static World w;
+  static const bool made = [] {
     synth::DatasetOptions o;
-    o.out = r->dir / "ds";
+    o.out = w.dir / "ds";
     o.mouth_images = 11;
     synth::make_dataset(o);
     const fs::path d = o.out;
-    r->anim = std::make_unique<Animation>(load_animation(d / "animation.glb", d / "landmarks.json"));
-    r->teeth_in = load_teeth(d / "teeth.png", d / "teeth-landmarks.json");
-    r->ex = teeth::extract_teeth(r->teeth_in);
-    r->teeth = model::build_teeth_model(r->ex);
-    r->db = load_tongue_db(d / "tongue-db");
-    r->plan = phon::plan_tongue(load_syllable_file(d / "syllables.txt", r->anim->frames()), r->anim->frames(),
-                                phon::shapes_from_db(r->db));
-    r->wall = load_wall(d / "wall.png");
-    return r;
+    w.anim = std::make_unique<Animation>(load_animation(d / "animation.glb", d / "landmarks.json"));
+    w.teeth_in = load_teeth(d / "teeth.png", d / "teeth-landmarks.json");
+    w.ex = teeth::extract_teeth(w.teeth_in);
+    w.teeth = model::build_teeth_model(w.ex);
+    w.db = load_tongue_db(d / "tongue-db");
+    w.plan = phon::plan_tongue(load_syllable_file(d / "syllables.txt", w.anim->frames()), w.anim->frames(),
+                               phon::shapes_from_db(w.db));
+    w.wall = load_wall(d / "wall.png");
+    return true;
   }();
-  static struct Cleanup {
-    fs::path p;
-    ~Cleanup() {
-      std::error_code ec;
-      fs::remove_all(p, ec);
-    }
-  } cleanup{w->dir};
-  return *w;
+  (void)made;
+  return w;
 }
 
 preview::Scene& scene(int w, int h) {

@@ -17,6 +17,7 @@
 #include "synth/head_gltf.h"
 #include "synth/sentence.h"
 #include "synth/speaker.h"
+#include "test_support.h"
 
 namespace fs = std::filesystem;
 
@@ -25,35 +26,21 @@ namespace {
 constexpr uint64_t kSeed = 23;
 
 struct Shared {
-  fs::path dir;
+  im::test::TempDir dir{"rig"};  // removed at exit
   im::Animation anim;
   im::model::MouthRig rig;
 };
 
 Shared& shared() {
-  static Shared s = [] {
-    Shared r;
-    r.dir = fs::path(::testing::TempDir()) / ("innermouth_rig_" + std::to_string(::getpid()));
-    fs::create_directories(r.dir);
-    const im::synth::HeadAsset a = im::synth::make_head(kSeed, im::synth::make_speaker(kSeed),
-                                                        im::synth::demo_sentence(), im::synth::kFrames, im::synth::kFps);
-    {
-      std::ofstream o(r.dir / "animation.glb", std::ios::binary);
-      o.write(reinterpret_cast<const char*>(a.glb.data()), std::streamsize(a.glb.size()));
-      std::ofstream l(r.dir / "landmarks.json", std::ios::binary);
-      l << a.landmarks_json;
-    }
-    r.anim = im::load_animation(r.dir / "animation.glb", r.dir / "landmarks.json");
-    r.rig = im::model::MouthRig(r.anim);
-    return r;
+  static Shared s;
+  static const bool made = [] {
+    s.anim = im::test::write_and_load_head(
+        s.dir.path(), im::synth::make_head(kSeed, im::synth::make_speaker(kSeed), im::synth::demo_sentence(),
+                                           im::synth::kFrames, im::synth::kFps));
+    s.rig = im::model::MouthRig(s.anim);
+    return true;
   }();
-  static struct Cleanup {
-    fs::path dir;
-    ~Cleanup() {
-      std::error_code ec;
-      fs::remove_all(dir, ec);
-    }
-  } cleanup{s.dir};
+  (void)made;
   return s;
 }
 

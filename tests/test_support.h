@@ -14,11 +14,15 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <unistd.h>
 #include <vector>
 
+#include "core/error.h"
 #include "detail/grid.h"
+#include "formats/animation.h"
+#include "synth/head_gltf.h"
 #include "vk/context.h"
 
 namespace im::test {
@@ -52,6 +56,36 @@ inline std::string slurp(const std::filesystem::path& p) {
   std::stringstream ss;
   ss << f.rdbuf();
   return ss.str();
+}
+
+// The synthetic head (synth::make_head's asset) written as DIR/animation.glb
+// and DIR/landmarks.json, and loaded back.
+inline im::Animation write_and_load_head(const std::filesystem::path& dir, const im::synth::HeadAsset& a) {
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream o(dir / "animation.glb", std::ios::binary);
+    o.write(reinterpret_cast<const char*>(a.glb.data()), std::streamsize(a.glb.size()));
+    std::ofstream l(dir / "landmarks.json", std::ios::binary);
+    l << a.landmarks_json;
+  }
+  return im::load_animation(dir / "animation.glb", dir / "landmarks.json");
+}
+
+// Runs `f` and expects an im::InputError whose message is one line holding
+// every one of `parts` (a file name, a field, ...). `what` names the call in
+// the failure message.
+inline void expect_input_error(const std::function<void()>& f, const std::vector<std::string>& parts,
+                               const std::string& what = "the call") {
+  try {
+    f();
+    ADD_FAILURE() << what << " did not throw";
+  } catch (const im::InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    for (const auto& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << what << ": wrong exception type: " << e.what();
+  }
 }
 
 // A shell command's exit status (-1 when it could not run or was killed)

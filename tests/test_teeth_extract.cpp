@@ -60,15 +60,7 @@ const TeethExtraction& tom() {
 }
 
 void expect_teeth_error(const std::function<void()>& f, const std::string& file) {
-  try {
-    f();
-    ADD_FAILURE() << "no InputError";
-  } catch (const im::InputError& e) {
-    const std::string m = e.what();
-    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-    EXPECT_NE(m.find(file), std::string::npos) << m;
-    EXPECT_NE(m.find("teeth"), std::string::npos) << m;
-  }
+  im::test::expect_input_error(f, {file, "teeth"});
 }
 
 uint8_t alpha_at(const im::teeth::TeethRow& r, float px, float py) {

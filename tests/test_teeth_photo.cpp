@@ -290,16 +290,7 @@ std::string slurp(const fs::path& p) {
 }
 
 // Runs `f`, expecting an InputError with every part in its one-line message.
-void expect_input_error(const std::function<void()>& f, std::initializer_list<std::string> parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no InputError";
-  } catch (const im::InputError& e) {
-    const std::string m = e.what();
-    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-    for (const auto& p : parts) EXPECT_NE(m.find(p), std::string::npos) << "missing \"" << p << "\" in: " << m;
-  }
-}
+using im::test::expect_input_error;
 
 // Writes the sidecar modified by `edit` to its own file and expects the
 // loader to refuse it with a message naming that file and `parts`.

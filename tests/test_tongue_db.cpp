@@ -88,16 +88,7 @@ using im::test::png_declaring;
 
 // Loads and expects an InputError whose one-line message has all `parts`.
 void expect_load_error(const fs::path& dir, std::initializer_list<std::string> parts) {
-  try {
-    im::load_tongue_db(dir);
-    ADD_FAILURE() << "load_tongue_db(" << dir << ") did not throw";
-  } catch (const im::InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    for (const auto& p : parts) EXPECT_TRUE(contains(msg, p)) << "'" << p << "' not in: " << msg;
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "wrong exception type: " << e.what();
-  }
+  im::test::expect_input_error([&] { im::load_tongue_db(dir); }, parts, "load_tongue_db(" + dir.string() + ")");
 }
 
 std::vector<std::string> check(const fs::path& dir) {

@@ -10,7 +10,6 @@
 #include "vk/compute.h"
 #include "vk/recorder.h"
 #include "vk/context.h"
-#include "vk/shaders.h"
 
 namespace im::raster {
 
@@ -44,17 +43,6 @@ static VkFormat pick_depth_format(const vk::Context& ctx) {
     if ((fp.optimalTilingFeatures & need) == need) return f;
   }
   throw VulkanError("Vulkan: no depth format usable as an attachment and copy source");
-}
-
-static VkShaderModule make_module(VkDevice d, const char* name) {
-  const shaders::Spirv* sp = shaders::find(name);
-  if (!sp) throw VulkanError(std::string("Vulkan: shader '") + name + "' is not embedded in this build");
-  VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-  mi.codeSize = sp->words * 4;
-  mi.pCode = sp->code;
-  VkShaderModule m = VK_NULL_HANDLE;
-  IM_VK_CHECK(vkCreateShaderModule(d, &mi, nullptr, &m));
-  return m;
 }
 
 Renderer::Renderer(const vk::Context& ctx, int width, int height, const RendererOptions& opt)
@@ -170,10 +158,10 @@ Renderer::Renderer(const vk::Context& ctx, int width, int height, const Renderer
       IM_VK_CHECK(vkCreateDescriptorPool(d, &pi, nullptr, &storage_pool_));
     }
 
-    frag_ = make_module(d, "raster_mesh.frag");
-    opaque_frag_ = make_module(d, "raster_opaque.frag");
-    vert_ = make_module(d, "raster_mesh.vert");
-    face_vert_ = make_module(d, "raster_face.vert");
+    frag_ = vk::make_shader_module(d, "raster_mesh.frag");
+    opaque_frag_ = vk::make_shader_module(d, "raster_opaque.frag");
+    vert_ = vk::make_shader_module(d, "raster_mesh.vert");
+    face_vert_ = vk::make_shader_module(d, "raster_face.vert");
     {
       VkVertexInputBindingDescription vb{0, 5 * sizeof(float), VK_VERTEX_INPUT_RATE_VERTEX};
       VkVertexInputAttributeDescription va[2] = {{0, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
@@ -504,9 +492,10 @@ static void pack_attrs(const Animation& a, uint32_t joint_count, uint8_t* ap) {
 
 static size_t frame_bytes(uint32_t joint_count) { return kFaceFrameHeader + size_t(std::max<uint32_t>(joint_count, 1)) * 64; }
 
-static void pack_frame(const Animation& a, int frame, uint32_t joint_count, uint8_t* fp) {
+// Returns the frame's joint matrices (the node's world when unskinned).
+static std::vector<glm::mat4> pack_frame(const Animation& a, int frame, uint32_t joint_count, uint8_t* fp) {
   const std::vector<float> w = a.morph_weights(frame);
-  const std::vector<glm::mat4> m = a.joint_matrices(frame);
+  std::vector<glm::mat4> m = a.joint_matrices(frame);
   if (m.size() != std::max<uint32_t>(joint_count, 1)) throw VulkanError("raster: joint count changed between frames");
   const uint32_t head[4] = {uint32_t(a.vertex_count()), uint32_t(a.morph_targets().size()), uint32_t(m.size()),
                             a.skinned() ? 1u : 0u};
@@ -515,6 +504,7 @@ static void pack_frame(const Animation& a, int frame, uint32_t joint_count, uint
   for (size_t t = 0; t < w.size() && t < 16; ++t) weights[t] = w[t];
   std::memcpy(fp + 16, weights, 64);
   std::memcpy(fp + kFaceFrameHeader, m.data(), m.size() * 64);
+  return m;
 }
 
 int Renderer::add_face(const Animation& a) {
@@ -550,12 +540,11 @@ void Renderer::draw_face(int face, const Animation& a, int frame, const glm::mat
   Face& f = faces_[size_t(face)];
   if (f.drawn) throw VulkanError("raster: a face may be drawn once per render()");
   if (&a != f.source) throw VulkanError("raster: draw_face with another animation than add_face's");
-  pack_frame(a, frame, f.joint_count, static_cast<uint8_t*>(f.frame.mapped()));
+  const std::vector<glm::mat4> m = pack_frame(a, frame, f.joint_count, static_cast<uint8_t*>(f.frame.mapped()));
   DrawStyle style = style_in;
   style.colour *= a.base_color_factor();
   // glTF: a mirroring world transform (negative determinant) reverses the
   // winding, so the outside of a mirrored face turns the other way round.
-  const std::vector<glm::mat4> m = a.joint_matrices(frame);
   if (glm::determinant(glm::mat3(m[0])) < 0.0f) style.outside_clockwise = !style.outside_clockwise;
   Draw dr{};
   fill_pc(dr.pc, clip_from_world, object_id, f.texture >= 0, style);
@@ -578,7 +567,7 @@ void Renderer::draw_tongue(const model::TongueParams& p, int texture, const glm:
   if (p.width < 2 || p.height < 2 || uint32_t(p.width) != img.width() || uint32_t(p.height) != img.height())
     throw VulkanError("raster: draw_tongue: the parameters' grid is not the texture's size");
   if (!tongue_pipeline_) {
-    tongue_vert_ = make_module(ctx_.device(), "raster_tongue.vert");
+    tongue_vert_ = vk::make_shader_module(ctx_.device(), "raster_tongue.vert");
     VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
     tongue_pipeline_ = create_pipeline(opt_, tongue_vert_, frag_, vi);
   }

@@ -6,16 +6,22 @@
 
 namespace im::vk {
 
+VkShaderModule make_shader_module(VkDevice device, const std::string& shader) {
+  const shaders::Spirv* sp = shaders::find(shader);
+  if (!sp) throw VulkanError("Vulkan: shader '" + shader + "' is not embedded in this build");
+  VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+  mi.codeSize = sp->words * 4;
+  mi.pCode = sp->code;
+  VkShaderModule m = VK_NULL_HANDLE;
+  IM_VK_CHECK(vkCreateShaderModule(device, &mi, nullptr, &m));
+  return m;
+}
+
 Kernel::Kernel(const Context& ctx, const std::string& shader, std::vector<VkDescriptorType> bindings,
                uint32_t push_bytes, std::vector<uint32_t> spec)
     : device_(ctx.device()), name_(shader), bindings_(std::move(bindings)), push_bytes_(push_bytes) {
-  const shaders::Spirv* sp = shaders::find(shader);
-  if (!sp) throw VulkanError("Vulkan: shader '" + shader + "' is not embedded in this build");
+  module_ = make_shader_module(device_, shader);
   try {
-    VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-    mi.codeSize = sp->words * 4;
-    mi.pCode = sp->code;
-    IM_VK_CHECK(vkCreateShaderModule(device_, &mi, nullptr, &module_));
 
     std::vector<VkDescriptorSetLayoutBinding> lb(bindings_.size());
     for (size_t i = 0; i < bindings_.size(); ++i)

@@ -10,6 +10,11 @@ namespace im::vk {
 
 class Context;
 
+// A shader module from the embedded SPIR-V named `shader` ("patch_search.comp",
+// "raster_mesh.vert"). Throws VulkanError when no shader of that name was
+// built. The caller destroys it.
+VkShaderModule make_shader_module(VkDevice device, const std::string& shader);
+
 class Kernel {
  public:
   // `shader`: embedded name, e.g. "patch_search.comp". `bindings[i]` is the
