@@ -70,31 +70,78 @@ add_custom_command(OUTPUT ${EMBED_CPP}
   DEPENDS ${SPIRV_FILES} ${CMAKE_SOURCE_DIR}/cmake/embed_spirv.cmake
   COMMENT "Embedding SPIR-V" VERBATIM)
 
-# --- Core library -----------------------------------------------------------
-file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
-list(FILTER CORE_SOURCES EXCLUDE REGEX "/src/cli/")
-add_library(innermouth_core STATIC ${CORE_SOURCES} ${EMBED_CPP})
-target_include_directories(innermouth_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/shaders ${FLITE_INCLUDE_DIR})
-target_include_directories(innermouth_core SYSTEM PRIVATE ${POCKETSPHINX_INCLUDE_DIRS})
-target_link_libraries(innermouth_core
-  PUBLIC Vulkan::Vulkan ${OpenCV_LIBS} glm::glm nlohmann_json::nlohmann_json Threads::Threads Eigen3::Eigen OpenImageIO::OpenImageIO
-         TinyGLTF::TinyGLTF PkgConfig::XXHASH ${POCKETSPHINX_LIBRARIES} ${FLITE_LIBRARIES}
-  PRIVATE dlib::dlib innermouth_warnings)
-# The fast CPU reference picks AVX2 at run time (function multiversioning), so
-# the binaries run on any x86-64; INNERMOUTH_NATIVE tunes everything for this CPU.
-if(INNERMOUTH_NATIVE)
-  target_compile_options(innermouth_core PRIVATE -march=native)
-endif()
+# --- Layers ------------------------------------------------------------------
+# One static library per folder of src/, in the order of the README's layout
+# section; each links only layers below it. A layer's headers are reachable
+# only through an include root of its own (build/include/<layer>/<layer> ->
+# src/<layer>), which its target publishes to the layers that link it, so an
+# include of a header from a layer above (or beside, unlinked) does not
+# compile: "fatal error: model/tongue_model.h: No such file or directory".
+set(INNERMOUTH_INCLUDE_ROOTS ${CMAKE_BINARY_DIR}/include)
+function(innermouth_layer name)
+  cmake_parse_arguments(L "" "" "DEPS;LIBS;PRIVATE_LIBS;EXTRA" ${ARGN})
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${name}/*.cpp)
+  add_library(im_${name} STATIC ${srcs} ${L_EXTRA})
+  set(root ${INNERMOUTH_INCLUDE_ROOTS}/${name})
+  file(MAKE_DIRECTORY ${root})
+  if(NOT EXISTS ${root}/${name})
+    file(CREATE_LINK ${CMAKE_SOURCE_DIR}/src/${name} ${root}/${name} SYMBOLIC)
+  endif()
+  target_include_directories(im_${name} PUBLIC ${root})
+  list(TRANSFORM L_DEPS PREPEND im_)
+  target_link_libraries(im_${name} PUBLIC ${L_DEPS} ${L_LIBS} PRIVATE ${L_PRIVATE_LIBS} innermouth_warnings)
+  # The fast CPU reference picks AVX2 at run time (function multiversioning), so
+  # the binaries run on any x86-64; INNERMOUTH_NATIVE tunes everything for this CPU.
+  if(INNERMOUTH_NATIVE)
+    target_compile_options(im_${name} PRIVATE -march=native)
+  endif()
+endfunction()
+
+innermouth_layer(core
+  LIBS ${OpenCV_LIBS} glm::glm nlohmann_json::nlohmann_json Threads::Threads OpenImageIO::OpenImageIO)
+# The GLSL/C++ config headers (shaders/*_config.h) come with the Vulkan layer.
+innermouth_layer(vk DEPS core LIBS Vulkan::Vulkan EXTRA ${EMBED_CPP})
+target_include_directories(im_vk PUBLIC ${CMAKE_SOURCE_DIR}/shaders)
+innermouth_layer(pack DEPS core LIBS PkgConfig::XXHASH)
+innermouth_layer(formats DEPS core LIBS TinyGLTF::TinyGLTF)
+innermouth_layer(phonetics DEPS core LIBS ${POCKETSPHINX_LIBRARIES} ${FLITE_LIBRARIES})
+target_include_directories(im_phonetics PUBLIC ${FLITE_INCLUDE_DIR})
+target_include_directories(im_phonetics SYSTEM PRIVATE ${POCKETSPHINX_INCLUDE_DIRS})
+innermouth_layer(mouthdb DEPS core pack)
+innermouth_layer(tonguedb DEPS core pack phonetics)
+innermouth_layer(detail DEPS core vk mouthdb LIBS Eigen3::Eigen)
+innermouth_layer(teeth DEPS core formats PRIVATE_LIBS dlib::dlib)
+innermouth_layer(model DEPS core formats tonguedb teeth)  # tonguedb: what a tongue pixel is and its luma
+innermouth_layer(raster DEPS core vk formats model)
+innermouth_layer(composite DEPS core mouthdb)
+innermouth_layer(synth DEPS core formats phonetics mouthdb tonguedb)
+innermouth_layer(example DEPS core mouthdb)
+innermouth_layer(preview DEPS core vk formats phonetics tonguedb teeth model raster composite)
+innermouth_layer(pipeline DEPS core vk pack formats phonetics mouthdb tonguedb detail teeth model raster composite
+                 synth example preview)
+# Everything the CLI, the benchmarks and the tests may call.
+add_library(innermouth_all INTERFACE)
+target_link_libraries(innermouth_all INTERFACE im_pipeline)
 
 file(GLOB CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(innermouth ${CLI_SOURCES})
-target_link_libraries(innermouth PRIVATE innermouth_core CLI11::CLI11 innermouth_warnings)
+target_link_libraries(innermouth PRIVATE innermouth_all CLI11::CLI11 innermouth_warnings)
+file(MAKE_DIRECTORY ${INNERMOUTH_INCLUDE_ROOTS}/cli)
+if(NOT EXISTS ${INNERMOUTH_INCLUDE_ROOTS}/cli/cli)
+  file(CREATE_LINK ${CMAKE_SOURCE_DIR}/src/cli ${INNERMOUTH_INCLUDE_ROOTS}/cli/cli SYMBOLIC)
+endif()
+target_include_directories(innermouth PRIVATE ${INNERMOUTH_INCLUDE_ROOTS}/cli)
 set_target_properties(innermouth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
 add_executable(innermouth-bench ${BENCH_SOURCES})
-target_link_libraries(innermouth-bench PRIVATE innermouth_core CLI11::CLI11 innermouth_warnings)
+target_link_libraries(innermouth-bench PRIVATE innermouth_all CLI11::CLI11 innermouth_warnings)
 set_target_properties(innermouth-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# Our Poisson solve against OpenCV's seamlessClone on real photos (docs/seamless.md).
+add_executable(seamless_compare ${CMAKE_SOURCE_DIR}/tools/seamless_compare.cpp)
+target_link_libraries(seamless_compare PRIVATE im_detail innermouth_warnings)
+set_target_properties(seamless_compare PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 if(INNERMOUTH_BUILD_TESTS)
   enable_testing()
@@ -102,7 +149,7 @@ if(INNERMOUTH_BUILD_TESTS)
   include(GoogleTest)
   file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
   add_executable(innermouth-tests ${TEST_SOURCES})
-  target_link_libraries(innermouth-tests PRIVATE innermouth_core GTest::gtest innermouth_warnings)
+  target_link_libraries(innermouth-tests PRIVATE innermouth_all GTest::gtest innermouth_warnings)
   target_compile_definitions(innermouth-tests PRIVATE
     INNERMOUTH_CLI="$<TARGET_FILE:innermouth>" INNERMOUTH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(innermouth-tests innermouth)

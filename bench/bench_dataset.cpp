@@ -10,7 +10,7 @@
 #include "core/problems.h"
 #include "detail/patch_search_vk.h"
 #include "mouthdb/mouth_db.h"
-#include "pack/databases.h"
+#include "pipeline/databases.h"
 #include "synth/dataset.h"
 #include "vk/context.h"
 

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "bench.h"
-#include "formats/syllables.h"
+#include "phonetics/syllables.h"
 #include "phonetics/planner.h"
 #include "synth/rng.h"
 

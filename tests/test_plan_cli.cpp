@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "formats/syllables.h"
+#include "phonetics/syllables.h"
 #include "phonetics/combinations.h"
 #include "synth/sentence.h"
 #include "test_support.h"

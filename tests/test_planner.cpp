@@ -9,11 +9,12 @@
 #include <vector>
 
 #include "core/error.h"
-#include "formats/syllables.h"
+#include "phonetics/syllables.h"
 #include "phonetics/combinations.h"
 #include "phonetics/phonemes.h"
 #include "phonetics/planner.h"
 #include "synth/sentence.h"
+#include "tonguedb/schedule.h"
 #include "tonguedb/tongue_db.h"
 
 using namespace im::phon;

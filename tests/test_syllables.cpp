@@ -1,9 +1,9 @@
-// The syllable file reader (src/formats/syllables.h): the paper's "te: 79"
+// The syllable file reader (src/phonetics/syllables.h): the paper's "te: 79"
 // format, and an error naming line and column for every malformed line.
 #include <gtest/gtest.h>
 
 #include "core/error.h"
-#include "formats/syllables.h"
+#include "phonetics/syllables.h"
 #include "phonetics/phonemes.h"
 #include "synth/sentence.h"
 #include "test_support.h"

@@ -20,6 +20,7 @@
 #include "synth/tongue_images.h"
 #include "teeth/teeth.h"
 #include "test_support.h"
+#include "tonguedb/schedule.h"
 #include "tonguedb/tongue_db.h"
 #include "vk/compute.h"
 #include "vk/context.h"
@@ -254,11 +255,11 @@ TEST(TongueModel, FrameImageAndCurlFromThePlan) {
                                                            {"te", 35}, {"re", 43}, {"i", 52},  {"_", 58}, {"ri", 63}};
   for (const auto& [t, f] : script) syl.push_back(im::phon::make_syllable(t, f));
   const int frames = 71;
-  const im::phon::Plan plan = im::phon::plan_tongue(syl, frames, im::phon::shapes_from_db(d));
+  const im::phon::Plan plan = im::phon::plan_tongue(syl, frames, im::shapes_from_db(d));
   int none = 0, curled = 0, peak_plain = 0;
   for (int f = 0; f < frames; ++f) {
     const im::phon::PlanFrame& pf = plan.frames[size_t(f)];
-    const im::model::TongueFrame tf = im::model::tongue_frame(plan, d, f);
+    const im::TongueFrame tf = im::tongue_frame(plan, d, f);
     if (pf.combination < 0) {
       EXPECT_EQ(tf.image, -1) << f;
       EXPECT_FALSE(tf.curl) << f;
@@ -293,8 +294,8 @@ TEST(TongueModel, FrameImageAndCurlFromThePlan) {
   EXPECT_GT(curled, 0);
   EXPECT_GT(peak_plain, 0);  // A(te)'s peak frames do not curl
   // Out of range: no tongue.
-  EXPECT_EQ(im::model::tongue_frame(plan, d, -1).image, -1);
-  EXPECT_EQ(im::model::tongue_frame(plan, d, frames).image, -1);
+  EXPECT_EQ(im::tongue_frame(plan, d, -1).image, -1);
+  EXPECT_EQ(im::tongue_frame(plan, d, frames).image, -1);
   // A database without the plan's set is an error, not a silent -1.
   im::TongueDb partial;
   partial.width = d.width, partial.height = d.height;
@@ -302,7 +303,7 @@ TEST(TongueModel, FrameImageAndCurlFromThePlan) {
   for (int f = 0; f < frames && f_any < 0; ++f)
     if (plan.frames[size_t(f)].combination >= 0) f_any = f;
   ASSERT_GE(f_any, 0);
-  EXPECT_THROW(im::model::tongue_frame(plan, partial, f_any), im::InputError);
+  EXPECT_THROW(im::tongue_frame(plan, partial, f_any), im::InputError);
 }
 
 // --- GPU: tongue_eval.glsl against tongue_positions -------------------------------

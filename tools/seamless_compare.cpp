@@ -2,10 +2,7 @@
 // against OpenCV's cv::seamlessClone (NORMAL_CLONE) on real photos, and the
 // float Jacobi baseline's iteration counts. See docs/seamless.md.
 //
-// Not built by CMake. Build from the repository root (one line):
-//   g++ -std=c++20 -O2 -Isrc -I/usr/include/eigen3 $(pkg-config --cflags opencv4)
-//       tools/seamless_compare.cpp src/detail/poisson_cpu.cpp $(pkg-config --libs opencv4)
-//       -o /tmp/seamless_compare
+// Built by CMake as build/seamless_compare (tools/setup.sh builds it).
 //
 // Usage (all coordinates in pixels):
 //   seamless_compare --frame PHOTO --frame-xy X,Y --guide PHOTO --guide-xy X,Y

@@ -5,7 +5,7 @@
 #include "cli/commands.h"
 #include "core/error.h"
 #include "core/problems.h"
-#include "pack/databases.h"
+#include "pipeline/databases.h"
 
 namespace im::cli {
 

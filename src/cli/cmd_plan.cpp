@@ -7,8 +7,9 @@
 #include "cli/commands.h"
 #include "core/error.h"
 #include "core/image.h"
-#include "formats/syllables.h"
-#include "pack/databases.h"
+#include "phonetics/syllables.h"
+#include "pipeline/databases.h"
+#include "tonguedb/schedule.h"
 #include "phonetics/align.h"
 #include "phonetics/combinations.h"
 #include "phonetics/flite_timing.h"
@@ -92,7 +93,7 @@ Runner setup_plan(CLI::App& app) {
       syl = parse_syllable_lines(lines, name, frames);
     }
     const phon::SetShapes shapes =
-        a->tongue_db.empty() ? phon::uniform_shapes(4, 3, 4) : phon::shapes_from_db(load_tongue_db_any(a->tongue_db));
+        a->tongue_db.empty() ? phon::uniform_shapes(4, 3, 4) : im::shapes_from_db(load_tongue_db_any(a->tongue_db));
     const phon::Plan plan = phon::plan_tongue(syl, frames, shapes);
     const std::string s = a->json ? phon::plan_to_json(plan) : phon::plan_to_table(plan);
     if (a->out.empty()) std::fputs(s.c_str(), stdout);

@@ -25,13 +25,6 @@
 #include "core/image.h"
 #include "model/teeth_model.h"
 
-namespace im {
-struct TongueDb;
-namespace phon {
-struct Plan;
-}
-}  // namespace im
-
 namespace im::model {
 
 constexpr float kTongueSigma = 0.314f;  // eye units (paper 5.2.3)
@@ -80,19 +73,5 @@ glm::vec3 tongue_point(const TongueParams& p, int i, int j, float luma);
 float tongue_luma(const uint8_t* rgb);
 // The grid's triangles (two per texel quad, (W-1)(H-1) quads) and uvs.
 Mesh tongue_grid(int width, int height);
-
-// Which tongue image a frame shows: the plan's frame -> its combination's
-// set in the database -> the image index in db.rgba (-1: no tongue), and
-// whether the tip curls (peak frames of a combination with A(re) or B(ra)).
-// Precisely: curl on a "peak" frame inside the visible frames of one of the
-// combination's A(re) / B(ra) units (so in "C(pe)-A(re)-B(ta)" the C and B
-// peak frames do not curl). Frames outside the plan: image -1. Throws
-// InputError when the database lacks the plan's set or the plan's image index
-// lies past the set's images (a plan made for another database).
-struct TongueFrame {
-  int image = -1;
-  bool curl = false;
-};
-TongueFrame tongue_frame(const phon::Plan& plan, const TongueDb& db, int frame);
 
 }  // namespace im::model

@@ -52,7 +52,7 @@
 #include <string>
 #include <vector>
 
-#include "formats/syllables.h"
+#include "phonetics/syllables.h"
 
 namespace im::phon {
 

@@ -6,7 +6,6 @@
 #include <cstdio>
 
 #include "core/error.h"
-#include "tonguedb/tongue_db.h"
 
 namespace im::phon {
 
@@ -80,14 +79,6 @@ bool starts_vis(Pattern p) { return starts_visible(pattern_class(p)); }
 SetShapes uniform_shapes(int in, int peak, int out) {
   SetShapes s;
   for (auto& p : s.parts) p = {in, peak, out};
-  return s;
-}
-
-SetShapes shapes_from_db(const TongueDb& db) {
-  SetShapes s;
-  for (const auto& set : db.sets)
-    if (set.combination >= 0 && set.combination < kCombinationCount)
-      s.parts[size_t(set.combination)] = {int(set.in.size()), int(set.peak.size()), int(set.out.size())};
   return s;
 }
 

@@ -73,10 +73,6 @@
 #include "phonetics/combinations.h"
 #include "phonetics/phonemes.h"
 
-namespace im {
-struct TongueDb;
-}
-
 namespace im::phon {
 
 // Images per part of each combination's tongue set.
@@ -85,7 +81,6 @@ struct SetShapes {
   std::array<std::array<int, 3>, kCombinationCount> parts{};
 };
 SetShapes uniform_shapes(int in, int peak, int out);
-SetShapes shapes_from_db(const TongueDb& db);
 
 enum class FramePart : uint8_t { kNone, kIn, kPeak, kOut };
 const char* frame_part_name(FramePart p);  // "none", "in", "peak", "out"

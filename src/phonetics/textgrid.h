@@ -92,7 +92,7 @@
 #include <string_view>
 #include <vector>
 
-#include "formats/syllables.h"
+#include "phonetics/syllables.h"
 
 namespace im::phon {
 

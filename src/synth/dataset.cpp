@@ -11,7 +11,7 @@
 #include "core/staged_dir.h"
 #include "core/image.h"
 #include "formats/animation.h"
-#include "formats/syllables.h"
+#include "phonetics/syllables.h"
 #include "mouthdb/mouth_db.h"
 #include "phonetics/combinations.h"
 #include "synth/head_gltf.h"

@@ -1,5 +1,6 @@
-#include "pack/databases.h"
+#include "pipeline/databases.h"
 
+#include <cstdio>
 #include <cstring>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -26,7 +27,10 @@ std::string mouth_detail(const MouthDb& db) {
     subjects.insert(e.subject);
     labels.insert(e.label);
   }
-  return std::to_string(subjects.size()) + " subjects, " + std::to_string(labels.size()) + " labels";
+  char frame[160];
+  std::snprintf(frame, sizeof frame, "; version %d, mouth centre (%g, %g), half width %g px", db.version,
+                double(db.frame.centre_x), double(db.frame.centre_y), double(db.frame.half_width));
+  return std::to_string(subjects.size()) + " subjects, " + std::to_string(labels.size()) + " labels" + frame;
 }
 
 }  // namespace
@@ -140,23 +144,6 @@ DbSummary pack_db(const fs::path& dir, const fs::path& out) {
   }
   s.packed = true;
   return s;
-}
-
-TongueDb load_tongue_db_pack(const fs::path& path) {
-  auto pack = Pack::open(path, PackKind::kTongueDb);
-  Problems p(Problems::Mode::kThrowFirst);
-  TongueDb t = parse_tongue_manifest(pack->manifest(), fs::path(path.string() + ": manifest"), p);
-  const std::string bad = pack->mismatch(size_t(t.image_count()), t.width, t.height);
-  if (!bad.empty()) throw InputError(where(path.string(), "header", bad));
-  t.dir = path;
-  t.rgba.assign(pack->data(), pack->data() + pack->header().data_bytes);
-  return t;
-}
-
-TongueDb load_tongue_db_any(const fs::path& path) {
-  std::error_code ec;
-  if (fs::is_regular_file(path, ec)) return load_tongue_db_pack(path);
-  return load_tongue_db(path);
 }
 
 }  // namespace im

@@ -1,4 +1,4 @@
-#include "formats/syllables.h"
+#include "phonetics/syllables.h"
 
 #include <fstream>
 #include <limits>

@@ -33,9 +33,4 @@ DbSummary check_db(const std::filesystem::path& path, Problems& p);
 // as a pack (temp-then-rename). Returns what was packed.
 DbSummary pack_db(const std::filesystem::path& dir, const std::filesystem::path& out);
 
-// A tongue database from a pack (manifest validated, pixels copied out of
-// the mapping) or from a directory.
-TongueDb load_tongue_db_pack(const std::filesystem::path& pack);
-TongueDb load_tongue_db_any(const std::filesystem::path& dir_or_pack);
-
 }  // namespace im
