@@ -15,6 +15,7 @@
 
 #include "core/error.h"
 #include "core/image.h"
+#include "core/problems.h"
 #include "mouthdb/mouth_db.h"
 #include "test_support.h"
 
@@ -40,6 +41,7 @@ im::MouthDb make_db(int n, bool with_alpha = false) {
   db.rgba.resize(size_t(n) * db.image_bytes());
   for (size_t i = 0; i < db.rgba.size(); ++i)
     db.rgba[i] = (i % 4 == 3 && !with_alpha) ? 255 : uint8_t(rng() & 0xff);
+  db.frame = {4.5f, 3.5f, 3.0f, "the middle of these 9x7 test images"};
   return db;
 }
 
@@ -83,7 +85,7 @@ TEST(MouthDb, RoundTripOpaque) {
   EXPECT_TRUE(fs::exists(tmp.path() / "db" / "000004.png"));
   json j = read_manifest(tmp.path() / "db");
   EXPECT_EQ(j["format"], "innermouth-mouth-db");
-  EXPECT_EQ(j["version"], 1);
+  EXPECT_EQ(j["version"], 2);  // version 2 since the database owns its frame (issue 10)
   EXPECT_EQ(j["width"], kW);
   EXPECT_EQ(j["height"], kH);
   ASSERT_EQ(j["images"].size(), 5u);
@@ -169,8 +171,85 @@ TEST_F(MouthDbManifest, MissingFormat) {
 }
 
 TEST_F(MouthDbManifest, WrongVersion) {
-  edit([](json& j) { j["version"] = 2; });
-  expect_error(dir, {"manifest.json", ": version:", "expected 1, got 2"});
+  edit([](json& j) { j["version"] = 3; });  // 1 and 2 are read since issue 10
+  expect_error(dir, {"manifest.json", ": version:", "expected 1 or 2, got 3"});
+}
+
+// --- the database's frame (manifest version 2) --------------------------------
+
+TEST(MouthDb, FrameRoundTripsAndVersion1ReadsTheOldConvention) {
+  TempDir tmp;
+  im::MouthDb db = make_db(3);
+  db.frame = {4.25f, 3.0f, 2.5f, "by hand"};
+  im::write_mouth_db(tmp.path() / "db", db);
+  const json j = read_manifest(tmp.path() / "db");
+  EXPECT_EQ(j["frame"]["mouth_centre"], json::array({4.25, 3.0}));
+  EXPECT_EQ(j["frame"]["mouth_half_width"], 2.5);
+  EXPECT_EQ(j["frame"]["measured"], "by hand");
+  for (const im::MouthDb& back :
+       {im::load_mouth_db(tmp.path() / "db"), im::load_mouth_db_manifest(tmp.path() / "db")}) {
+    EXPECT_EQ(back.version, 2);
+    EXPECT_EQ(back.frame.centre_x, 4.25f);
+    EXPECT_EQ(back.frame.centre_y, 3.0f);
+    EXPECT_EQ(back.frame.half_width, 2.5f);
+    EXPECT_EQ(back.frame.measured, "by hand");
+  }
+  EXPECT_TRUE(im::load_mouth_db_manifest(tmp.path() / "db").rgba.empty());  // no image read
+  // Version 1: no frame; it reads as centre (120.5, 93), half width 62 (method.md), a "frame" key ignored.
+  json v1 = j;
+  v1["version"] = 1;
+  v1["frame"] = "ignored in version 1";
+  write_manifest(tmp.path() / "db", v1);
+  const im::MouthDb old = im::load_mouth_db(tmp.path() / "db");
+  EXPECT_EQ(old.version, 1);
+  EXPECT_EQ(old.frame.centre_x, 120.5f);
+  EXPECT_EQ(old.frame.centre_y, 93.0f);
+  EXPECT_EQ(old.frame.half_width, 62.0f);
+}
+
+TEST_F(MouthDbManifest, FrameMissingOrMalformed) {
+  edit([](json& j) { j.erase("frame"); });
+  expect_error(dir, {"manifest.json", ": frame:", "missing", "version 2"});
+  edit([](json& j) { j["frame"] = json::array({1, 2}); });
+  expect_error(dir, {"manifest.json", ": frame:", "expected an object"});
+  edit([](json& j) { j["frame"] = {{"mouth_half_width", 3}}; });
+  expect_error(dir, {"manifest.json", ": frame.mouth_centre:", "missing"});
+  edit([](json& j) { j["frame"] = {{"mouth_centre", {1, "2"}}, {"mouth_half_width", 3}}; });
+  expect_error(dir, {"manifest.json", ": frame.mouth_centre:", "two numbers"});
+  edit([](json& j) { j["frame"] = {{"mouth_centre", {10, 2}}, {"mouth_half_width", 3}}; });  // images are 9x7
+  expect_error(dir, {"manifest.json", ": frame.mouth_centre:", "inside the 9x7 images", "[10,2]"});
+  edit([](json& j) { j["frame"] = {{"mouth_centre", {4, 2}}}; });
+  expect_error(dir, {"manifest.json", ": frame.mouth_half_width:", "missing"});
+  for (json bad : {json(0), json(-1), json(9.5), json("3")}) {
+    SCOPED_TRACE(bad.dump());
+    edit([&](json& j) { j["frame"] = {{"mouth_centre", {4, 2}}, {"mouth_half_width", bad}}; });
+    expect_error(dir, {"manifest.json", ": frame.mouth_half_width:", "positive number", "at most the image width 9"});
+  }
+  edit([](json& j) { j["frame"] = {{"mouth_centre", {4, 2}}, {"mouth_half_width", 3}, {"measured", 5}}; });
+  expect_error(dir, {"manifest.json", ": frame.measured:", "string"});
+}
+
+TEST_F(MouthDbManifest, CheckReportsEveryFrameProblem) {
+  edit([](json& j) { j["frame"] = {{"mouth_centre", {-1, 2}}, {"mouth_half_width", 0}, {"measured", 1}}; });
+  im::Problems p(im::Problems::Mode::kCollectAll);
+  im::check_mouth_db(dir, p);
+  const auto lines = p.lines();
+  ASSERT_EQ(lines.size(), 3u) << testing::PrintToString(lines);
+  EXPECT_NE(lines[0].find("frame.mouth_centre"), std::string::npos);
+  EXPECT_NE(lines[1].find("frame.mouth_half_width"), std::string::npos);
+  EXPECT_NE(lines[2].find("frame.measured"), std::string::npos);
+}
+
+TEST(MouthDb, WriteRefusesAFrameOutsideTheImages) {
+  TempDir tmp;
+  im::MouthDb db = make_db(2);
+  db.frame = {};  // version 1's (120.5, 93) does not fit 9x7 images
+  im::test::expect_input_error([&] { im::write_mouth_db(tmp.path() / "a", db); },
+                               {"frame.mouth_centre", "outside the 9x7 images"}, "write_mouth_db");
+  db.frame = {4, 3, 0, ""};
+  im::test::expect_input_error([&] { im::write_mouth_db(tmp.path() / "b", db); }, {"frame.mouth_half_width"},
+                               "write_mouth_db");
+  EXPECT_FALSE(fs::exists(tmp.path() / "a" / "manifest.json"));
 }
 
 TEST_F(MouthDbManifest, VersionNotInteger) {

@@ -31,6 +31,7 @@ im::MouthDb small_db(int n, int w, int h, uint64_t seed) {
   }
   db.rgba = im::test::noise(size_t(n) * db.image_bytes(), seed);
   for (size_t i = 3; i < db.rgba.size(); i += 4) db.rgba[i] = 255;  // PNG round trip keeps alpha
+  db.frame = {w / 2.0f, h / 2.0f, w / 4.0f, "the middle of these small test images"};
   return db;
 }
 

@@ -212,6 +212,12 @@ double py(const LabelledFace& f, int i) { return f.parts[size_t(2 * i + 1)]; }
 
 int round_half_up(double v) { return int(std::floor(v + 0.5)); }
 
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 // The crop rectangle of a face (header: "the crop rule").
 CropRect crop_for(const LabelledFace& f, int W, int H, double* lip_width) {
   double minx = 1e300, maxx = -1e300, miny = 1e300, maxy = -1e300;
@@ -240,6 +246,41 @@ CropRect crop_for(const LabelledFace& f, int W, int H, double* lip_width) {
   r.x = round_half_up(cx + 0.5 - r.w / 2.0);
   r.y = round_half_up(cy + 0.5 - r.h / 2.0);
   return r;
+}
+
+// The database's frame (mouthdb MouthFrame), measured on its own crops: the
+// medians, over every database image (each face's crop and its mirror), of
+// the inner-lip landmarks' mean (60-67) and of half the distance between the
+// inner-lip corners 60 and 64, carried into the crop's pixels.
+MouthFrame measure_frame(const std::vector<Face>& faces, size_t query, int W, int H) {
+  std::vector<double> cx, cy, hw;
+  for (size_t i = 0; i < faces.size(); ++i) {
+    if (i == query) continue;
+    const Face& f = faces[i];
+    const double sx = double(W) / f.crop.w, sy = double(H) / f.crop.h;
+    double mx = 0, my = 0;
+    for (int k = 60; k < 68; ++k) {
+      mx += px(f.lf, k) / 8;
+      my += py(f.lf, k) / 8;
+    }
+    // Landmarks are pixel-centre coordinates (centre of pixel i at i); the
+    // crop's frame puts pixel centres at +0.5.
+    const double x = (mx + 0.5 - f.crop.x) * sx, y = (my + 0.5 - f.crop.y) * sy;
+    const double half = 0.5 * std::hypot((px(f.lf, 64) - px(f.lf, 60)) * sx, (py(f.lf, 64) - py(f.lf, 60)) * sy);
+    for (int m = 0; m < 2; ++m) {
+      cx.push_back(m ? W - x : x);
+      cy.push_back(y);
+      hw.push_back(half);
+    }
+  }
+  MouthFrame fr;
+  fr.centre_x = float(median_of(cx));
+  fr.centre_y = float(median_of(cy));
+  fr.half_width = float(median_of(hw));
+  fr.measured = "medians over the " + std::to_string(cx.size()) +
+                " crops (each face and its mirror) of the mean of dlib's hand-labelled inner-lip landmarks 60-67 and "
+                "of half the distance between the inner-lip corners 60 and 64, in crop pixels";
+  return fr;
 }
 
 // Area of the inner-lip polygon over the squared outer-lip width.
@@ -459,6 +500,7 @@ ExampleSummary make_dlib_example(const fs::path& out_dir, const ExampleOptions& 
                          {"crop", rect_json(f.crop)}});
     }
   }
+  db.frame = measure_frame(faces, q, W, H);
   write_mouth_db(out_dir / "mouth-db", db);
 
   // Query and its inner-mouth mask.

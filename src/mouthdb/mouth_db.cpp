@@ -2,6 +2,7 @@
 #include "mouthdb/mouth_db.h"
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <fstream>
 #include <limits>
@@ -114,6 +115,67 @@ std::pair<size_t, std::string> parallel_for_first_error(size_t n, Job job) {
 
 namespace {
 
+// Reads version 2's "frame" (docs/formats.md): {"mouth_centre": [x, y],
+// "mouth_half_width": w, "measured": "..."} in pixels of the images; the
+// centre inside the image, the half width positive and at most the width.
+// Every problem goes to `p`; returns false when any was found.
+bool read_frame(const nlohmann::json& m, const std::string& mp, MouthDb& db, Problems& p) {
+  auto fr = m.find("frame");
+  if (fr == m.end()) {
+    p.add(mp, "frame", "missing; version 2 expects {\"mouth_centre\": [x, y], \"mouth_half_width\": w}");
+    return false;
+  }
+  if (!fr->is_object()) {
+    p.add(mp, "frame", "expected an object {\"mouth_centre\": [x, y], \"mouth_half_width\": w}, got " +
+                           describe(*fr));
+    return false;
+  }
+  bool ok = true;
+  const bool sized = db.width > 0 && db.height > 0;
+  auto c = fr->find("mouth_centre");
+  if (c == fr->end()) {
+    p.add(mp, "frame.mouth_centre", "missing; expected [x, y] in pixels of the images");
+    ok = false;
+  } else if (!c->is_array() || c->size() != 2 || !(*c)[0].is_number() || !(*c)[1].is_number()) {
+    p.add(mp, "frame.mouth_centre", "expected [x, y], two numbers in pixels of the images, got " + describe(*c));
+    ok = false;
+  } else {
+    const double x = (*c)[0].get<double>(), y = (*c)[1].get<double>();
+    if (!std::isfinite(x) || !std::isfinite(y) || x < 0 || y < 0 || (sized && (x > db.width || y > db.height))) {
+      p.add(mp, "frame.mouth_centre",
+            "expected a point inside the " + std::to_string(db.width) + "x" + std::to_string(db.height) +
+                " images, got " + describe(*c));
+      ok = false;
+    } else {
+      db.frame.centre_x = float(x);
+      db.frame.centre_y = float(y);
+    }
+  }
+  auto w = fr->find("mouth_half_width");
+  if (w == fr->end()) {
+    p.add(mp, "frame.mouth_half_width", "missing; expected the rest mouth's half width in pixels");
+    ok = false;
+  } else if (!w->is_number() || !std::isfinite(w->get<double>()) || w->get<double>() <= 0 ||
+             (sized && w->get<double>() > db.width)) {
+    p.add(mp, "frame.mouth_half_width",
+          "expected a positive number of pixels, at most the image width " + std::to_string(db.width) + ", got " +
+              describe(*w));
+    ok = false;
+  } else {
+    db.frame.half_width = float(w->get<double>());
+  }
+  auto how = fr->find("measured");
+  if (how != fr->end()) {
+    if (how->is_string())
+      db.frame.measured = how->get<std::string>();
+    else {
+      p.add(mp, "frame.measured", "expected a string saying how the frame was measured, got " + describe(*how));
+      ok = false;
+    }
+  }
+  return ok;
+}
+
 // Parses and validates the manifest text. Entry-level problems (a bad file
 // name, a duplicate) are reported and the entry is skipped, so `db check`
 // sees all of them; a problem that makes the rest meaningless (bad JSON, no
@@ -125,27 +187,8 @@ bool parse_manifest(const std::string& text, const std::string& mp, const fs::pa
   nlohmann::json m;
   if (!parse_json_object(text, mp, p, m)) return false;
   bool ok = true;
-  auto fmt = m.find("format");
-  if (fmt == m.end()) {
-    p.add(mp, "format", "missing; expected \"innermouth-mouth-db\"");
-    ok = false;
-  } else if (!fmt->is_string() || fmt->get<std::string>() != kFormat) {
-    p.add(mp, "format", "expected \"innermouth-mouth-db\", got " + describe(*fmt));
-    return false;  // another kind of file: nothing else here can be judged
-  }
-  auto ver = m.find("version");
-  if (ver == m.end()) {
-    p.add(mp, "version", "missing; expected 1");
-    ok = false;
-  } else {
-    const bool is_one = ver->is_number_unsigned() ? ver->get<uint64_t>() == 1
-                        : ver->is_number_integer()  ? ver->get<long long>() == 1
-                                                    : false;
-    if (!is_one) {
-      p.add(mp, "version", "expected 1, got " + describe(*ver));
-      return false;  // a later version may mean something else by every key
-    }
-  }
+  db.version = check_format_version(m, mp, kFormat, {1, 2}, p);
+  if (db.version == 0) ok = false;
   for (const char* key : {"width", "height"}) {
     try {
       (std::string(key) == "width" ? db.width : db.height) = read_side(m, mp, key);
@@ -154,6 +197,8 @@ bool parse_manifest(const std::string& text, const std::string& mp, const fs::pa
       ok = false;
     }
   }
+
+  if (db.version >= 2 && !read_frame(m, mp, db, p)) ok = false;
 
   auto imgs = m.find("images");
   if (imgs == m.end()) {
@@ -337,6 +382,17 @@ void write_mouth_db(const fs::path& dir, const MouthDb& db) {
                                             std::to_string(db.height) + " images (expected sides 6.." +
                                             std::to_string(kMaxSide) + ")"));
   if (db.entries.empty()) throw InputError(where(mp, "images", "cannot write a database of zero images"));
+  {
+    const MouthFrame& f = db.frame;
+    if (!std::isfinite(f.centre_x) || !std::isfinite(f.centre_y) || f.centre_x < 0 || f.centre_y < 0 ||
+        f.centre_x > float(db.width) || f.centre_y > float(db.height))
+      throw InputError(where(mp, "frame.mouth_centre",
+                             "cannot write a mouth centre outside the " + std::to_string(db.width) + "x" +
+                                 std::to_string(db.height) + " images"));
+    if (!std::isfinite(f.half_width) || f.half_width <= 0 || f.half_width > float(db.width))
+      throw InputError(where(mp, "frame.mouth_half_width",
+                             "cannot write a half width outside (0, " + std::to_string(db.width) + "] pixels"));
+  }
   if (db.rgba.size() != db.entries.size() * db.image_bytes())
     throw InputError(where(mp, "images", "in-memory database holds " + std::to_string(db.rgba.size()) +
                                              " bytes, expected " +
@@ -379,9 +435,12 @@ void write_mouth_db(const fs::path& dir, const MouthDb& db) {
   // that points at missing images.
   nlohmann::ordered_json j;
   j["format"] = kFormat;
-  j["version"] = 1;
+  j["version"] = kMouthDbVersion;
   j["width"] = db.width;
   j["height"] = db.height;
+  j["frame"] = {{"mouth_centre", {db.frame.centre_x, db.frame.centre_y}},
+                {"mouth_half_width", db.frame.half_width},
+                {"measured", db.frame.measured}};
   nlohmann::ordered_json arr = nlohmann::ordered_json::array();
   for (const auto& e : db.entries) {
     nlohmann::ordered_json o;
@@ -416,6 +475,20 @@ MouthDb load_mouth_db_pack(const std::filesystem::path& path) {
   db.dir = path;
   db.mapped = pack->data();
   db.mapping = pack;
+  return db;
+}
+
+MouthDb load_mouth_db_manifest(const std::filesystem::path& path) {
+  std::error_code ec;
+  Problems p(Problems::Mode::kThrowFirst);
+  if (fs::is_regular_file(path, ec)) {
+    MouthDb db = parse_mouth_manifest(Pack::open(path, PackKind::kMouthDb)->manifest(), path.string() + ": manifest", p);
+    db.dir = path;
+    return db;
+  }
+  const fs::path manifest = path / "manifest.json";
+  MouthDb db = parse_mouth_manifest(read_manifest_text(path, manifest), manifest.string(), p);
+  db.dir = path;
   return db;
 }
 

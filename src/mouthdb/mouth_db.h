@@ -1,6 +1,9 @@
 // The mouth database (method.md, "Mouth database on disk"): a directory with
-// manifest.json {"format": "innermouth-mouth-db", "version": 1, "width": W,
-// "height": H, "images": [{"file": ..., "subject": ..., "label": ...}, ...]}.
+// manifest.json {"format": "innermouth-mouth-db", "version": 2, "width": W,
+// "height": H, "frame": {"mouth_centre": [x, y], "mouth_half_width": w,
+// "measured": "..."}, "images": [{"file": ..., "subject": ..., "label": ...},
+// ...]}. Version 1 has no "frame" and reads as centre (120.5, 93), half
+// width 62 (the convention of the first databases, 241x201).
 #pragma once
 #include <cstdint>
 #include <filesystem>
@@ -18,9 +21,23 @@ struct MouthDbEntry {
   std::string label;    // may be empty
 };
 
+// Where the mouth sits in the database's images (manifest "frame"), so that a
+// rendered or filmed mouth can be aligned to them (composite/mouth_align.h):
+// the rest mouth's centre and half its width (inner-lip corners), in pixels
+// of the database images with pixel centres at +0.5. `measured` says how the
+// numbers were found (free text, kept as written; may be empty).
+struct MouthFrame {
+  float centre_x = 120.5f, centre_y = 93.0f;
+  float half_width = 62.0f;
+  std::string measured;
+};
+constexpr int kMouthDbVersion = 2;  // what write_mouth_db writes; 1 and 2 are read
+
 struct MouthDb {
   std::filesystem::path dir;
   int width = 0, height = 0;
+  int version = kMouthDbVersion;  // as read (1 or 2)
+  MouthFrame frame;               // version 1: the defaults above
   std::vector<MouthDbEntry> entries;
   // All images, RGBA8, one after another: count() * width * height * 4 bytes.
   // Either owned here (a directory load, or built in memory) ...
@@ -69,6 +86,12 @@ MouthDb parse_mouth_manifest(const std::string& text, const std::string& label, 
 // version and checksums, validates the stored manifest, and returns a
 // database whose pixels are the mapped file (no copy).
 MouthDb load_mouth_db_pack(const std::filesystem::path& pack);
+
+// The manifest alone of a database directory or pack (no image is read):
+// its size, frame and entries, validated as load_mouth_db does (entries'
+// file names for form only); rgba stays empty. For aligning to a database
+// without loading its images.
+MouthDb load_mouth_db_manifest(const std::filesystem::path& dir_or_pack);
 
 // Reads manifest.json of a database directory as text (InputError when the
 // directory or the file is missing or unreadable).

@@ -3,11 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <glm/gtc/matrix_transform.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 #include "phonetics/planner.h"
+#include "tonguedb/schedule.h"
 #include "tonguedb/tongue_db.h"
 #include "vk/context.h"
 
@@ -15,28 +16,8 @@ namespace im::preview {
 
 namespace {
 
-constexpr float kPi = 3.14159265358979f;
-constexpr float kDbCentreX = 120.5f, kDbCentreY = 93.0f, kDbHalfMouth = 62.0f;
 constexpr float kOrbitDistance = 7.1f;  // eye distances
 constexpr float kOrbitFovDeg = 20.0f;
-
-glm::mat3 translate2(float x, float y) {
-  glm::mat3 m(1.0f);
-  m[2] = glm::vec3(x, y, 1);
-  return m;
-}
-glm::mat3 rotate2(float a) {
-  glm::mat3 m(1.0f);
-  m[0] = glm::vec3(std::cos(a), std::sin(a), 0);
-  m[1] = glm::vec3(-std::sin(a), std::cos(a), 0);
-  return m;
-}
-glm::mat3 scale2(float s) {
-  glm::mat3 m(1.0f);
-  m[0][0] = s;
-  m[1][1] = s;
-  return m;
-}
 
 glm::vec3 centroid(const std::vector<glm::vec3>& v) {
   glm::dvec3 c(0);
@@ -57,11 +38,10 @@ Mesh make_wall(const model::TeethModel& teeth, bool upper, float overlap) {
   // at the back pole, so it never covers the front teeth.
   const float theta0 = std::acos(std::min(1.0f, 0.6f * b0 / rz));
   constexpr int kPhi = 32, kRows = 32, kSkirt = 3;
-  constexpr float kPi = 3.14159265358979f;
   Mesh m;
   const int cols = kSkirt + kPhi + 1 + kSkirt;
   for (int r = 0; r <= kRows; ++r) {
-    const float theta = theta0 + (kPi - theta0) * float(r) / kRows;
+    const float theta = theta0 + (std::numbers::pi_v<float> - theta0) * float(r) / kRows;
     const float z = zc + rz * std::cos(theta), scale = std::sin(theta);
     for (int c = 0; c < cols; ++c) {
       glm::vec3 p;
@@ -69,7 +49,7 @@ Mesh make_wall(const model::TeethModel& teeth, bool upper, float overlap) {
         const float h = overlap * float(kSkirt - c) / kSkirt;
         p = {-rx * scale, -sgn * h, z};
       } else if (c <= kSkirt + kPhi) {
-        const float phi = kPi * (1.0f - float(c - kSkirt) / kPhi);  // pi (-X) .. 0 (+X)
+        const float phi = std::numbers::pi_v<float> * (1.0f - float(c - kSkirt) / kPhi);  // pi (-X) .. 0 (+X)
         p = {rx * std::cos(phi) * scale, sgn * ry * std::sin(phi) * scale, z};
       } else {
         const float h = overlap * float(c - (kSkirt + kPhi)) / kSkirt;
@@ -139,7 +119,7 @@ Camera Scene::camera(int frame, const View& view) const {
   return cam;
 }
 
-MouthAlign Scene::align(int frame, const Camera& cam) const {
+composite::MouthAlign Scene::align(int frame, const Camera& cam) const {
   const model::HeadFrame h = model::head_frame(rig_.landmarks(frame));
   const glm::vec3 c = h.origin + h.R * mouth_centre_head_;
   const float W = float(opt_.width), H = float(opt_.height);
@@ -147,19 +127,14 @@ MouthAlign Scene::align(int frame, const Camera& cam) const {
     const glm::vec4 q = cam.clip_from_world() * glm::vec4(p, 1.0f);
     return glm::vec2((q.x / q.w + 1) * 0.5f * W, (q.y / q.w + 1) * 0.5f * H);
   };
-  MouthAlign a;
-  a.centre_px = project(c);
+  const glm::vec2 centre_px = project(c);
   const glm::vec4 cv = cam.view * glm::vec4(c, 1.0f);
   const float depth = std::max(1e-9f, -cv.z);
   const float f_px = std::fabs(cam.proj[1][1]) * 0.5f * H;
   const float half_px = mouth_half_width_ * f_px / depth;
-  a.scale = kDbHalfMouth / std::max(1e-6f, half_px);
-  const glm::vec2 up = project(c + h.R[1] * (0.5f * rig_.scale())) - a.centre_px;
-  a.roll_rad = std::atan2(up.x, -up.y);
-  a.to_db = translate2(kDbCentreX, kDbCentreY) * scale2(a.scale) * rotate2(-a.roll_rad) *
-            translate2(-a.centre_px.x, -a.centre_px.y);
-  a.to_frame = glm::inverse(a.to_db);
-  return a;
+  const glm::vec2 up = project(c + h.R[1] * (0.5f * rig_.scale())) - centre_px;
+  return composite::align_mouth(centre_px, half_px, std::atan2(up.x, -up.y), opt_.mouth_frame, opt_.db_width,
+                                opt_.db_height);
 }
 
 glm::vec3 Scene::alveolar_in_lower(int frame) const {
@@ -203,7 +178,7 @@ SceneFrame Scene::render(int frame, const View& view) {
   r_->draw(wall_lower_, clip * lo, kIdWall, wall_tex_, wall);
 
   if (frame < int(plan_.frames.size())) {
-    const model::TongueFrame tf = model::tongue_frame(plan_, db_, frame);
+    const im::TongueFrame tf = im::tongue_frame(plan_, db_, frame);
     if (tf.image >= 0) {
       auto it = tongue_tex_.find(tf.image);
       if (it == tongue_tex_.end()) {
@@ -231,55 +206,6 @@ SceneFrame Scene::render(int frame, const View& view) {
     out.mask[i] = is_inner_mouth(out.raster.ids[i]) ? 255 : 0;
     out.mask_pixels += out.mask[i] != 0;
   }
-  return out;
-}
-
-// OpenCV's warpAffine maps integer pixel indices; ours are pixel centres at
-// +0.5: M_cv = T(-0.5) * M * T(+0.5).
-static cv::Mat cv_affine(const glm::mat3& m) {
-  const glm::mat3 c = translate2(-0.5f, -0.5f) * m * translate2(0.5f, 0.5f);
-  cv::Mat a(2, 3, CV_64F);
-  for (int r = 0; r < 2; ++r)
-    for (int k = 0; k < 3; ++k) a.at<double>(r, k) = double(c[k][r]);
-  return a;
-}
-
-Rgba8Image crop_to_db(const Rgba8Image& frame, const MouthAlign& a) {
-  Rgba8Image out(a.db_width, a.db_height);
-  cv::Mat src(frame.height, frame.width, CV_8UC4, const_cast<uint8_t*>(frame.px.data()));
-  cv::Mat dst(a.db_height, a.db_width, CV_8UC4, out.px.data());
-  cv::warpAffine(src, dst, cv_affine(a.to_frame), dst.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
-                 cv::BORDER_REPLICATE);
-  return out;
-}
-
-std::vector<uint8_t> crop_mask_to_db(const std::vector<uint8_t>& mask, int width, int height, const MouthAlign& a) {
-  std::vector<uint8_t> out(size_t(a.db_width) * a.db_height);
-  cv::Mat src(height, width, CV_8UC1, const_cast<uint8_t*>(mask.data()));
-  cv::Mat dst(a.db_height, a.db_width, CV_8UC1, out.data());
-  cv::warpAffine(src, dst, cv_affine(a.to_frame), dst.size(), cv::INTER_NEAREST | cv::WARP_INVERSE_MAP,
-                 cv::BORDER_CONSTANT, cv::Scalar(0));
-  return out;
-}
-
-Rgba8Image paste_from_db(const Rgba8Image& frame, const Rgba8Image& db_image, const std::vector<uint8_t>& db_mask,
-                         const MouthAlign& a) {
-  if (db_image.width != a.db_width || db_image.height != a.db_height ||
-      db_mask.size() != size_t(a.db_width) * a.db_height)
-    throw InputError("paste_from_db: the image and mask must be the mouth database's size (" +
-                     std::to_string(a.db_width) + "x" + std::to_string(a.db_height) + ")");
-  Rgba8Image back(frame.width, frame.height);
-  std::vector<uint8_t> m(size_t(frame.width) * frame.height);
-  cv::Mat src(a.db_height, a.db_width, CV_8UC4, const_cast<uint8_t*>(db_image.px.data()));
-  cv::Mat dst(frame.height, frame.width, CV_8UC4, back.px.data());
-  cv::warpAffine(src, dst, cv_affine(a.to_db), dst.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
-  cv::Mat msrc(a.db_height, a.db_width, CV_8UC1, const_cast<uint8_t*>(db_mask.data()));
-  cv::Mat mdst(frame.height, frame.width, CV_8UC1, m.data());
-  cv::warpAffine(msrc, mdst, cv_affine(a.to_db), mdst.size(), cv::INTER_NEAREST | cv::WARP_INVERSE_MAP,
-                 cv::BORDER_CONSTANT, cv::Scalar(0));
-  Rgba8Image out = frame;
-  for (size_t i = 0; i < m.size(); ++i)
-    if (m[i] > 127) std::copy(back.px.begin() + i * 4, back.px.begin() + i * 4 + 4, out.px.begin() + i * 4);
   return out;
 }
 

@@ -18,14 +18,14 @@
 // subject's left, +X) and pitch (positive moves it up, looking down) orbit it
 // about the mouth centre. The camera does not follow the head.
 //
-// Mouth alignment: the mouth database's frame is 241 x 201 with the mouth
-// centre at (120.5, 93) and a half mouth width of 62 px (the synthetic
-// database's convention, synth/mouth_images). Per frame: the mouth centre is
+// Mouth alignment (composite/mouth_align.h): per frame, the mouth centre is
 // the rest-frame inner-lip midpoint carried rigidly by the head; its
-// projection maps to (120.5, 93); the scale makes the rest mouth half-width
-// (3D, half the distance between the inner-lip loop's extreme vertices
-// along the head's x axis) 62 px at the centre's depth; the rotation undoes
-// the head's roll in the image (the projected head y axis becomes vertical).
+// projection maps to the mouth database's frame centre (SceneOptions::
+// mouth_frame, from the database's manifest); the scale makes the rest mouth
+// half-width (3D, half the distance between the inner-lip loop's extreme
+// vertices along the head's x axis) the frame's half width at the centre's
+// depth; the rotation undoes the head's roll in the image (the projected
+// head y axis becomes vertical).
 #pragma once
 #include <cstdint>
 #include <glm/glm.hpp>
@@ -33,11 +33,13 @@
 #include <memory>
 #include <vector>
 
+#include "composite/mouth_align.h"
 #include "core/image.h"
 #include "formats/animation.h"
 #include "model/rig.h"
 #include "model/teeth_model.h"
 #include "model/tongue_model.h"
+#include "mouthdb/mouth_db.h"
 #include "raster/raster.h"
 
 namespace im {
@@ -65,22 +67,15 @@ struct Camera {
   glm::mat4 clip_from_world() const { return proj * view; }
 };
 
-// A 2-D similarity between frame pixels and mouth-database pixels
-// (homogeneous 3x3, column-major as glm; pixel centres at +0.5).
-struct MouthAlign {
-  int db_width = 241, db_height = 201;
-  glm::mat3 to_db{1}, to_frame{1};
-  glm::vec2 centre_px{0};  // the mouth centre in the frame
-  float scale = 1;         // database pixels per frame pixel
-  float roll_rad = 0;      // image rotation undone
-};
-
 struct SceneOptions {
   int width = 1280, height = 720;
   model::RigOptions rig;
   glm::vec4 background{0.5f, 0.5f, 0.5f, 1.0f};
   float wall_brightness = 0.55f;  // the wall texture is darkened by this (the cavity is in shade)
   bool lit_face = true;            // headlight on the face (its texture has no shading)
+  // The mouth database's image size and frame the mouth is aligned to.
+  int db_width = 241, db_height = 201;
+  MouthFrame mouth_frame;
 };
 
 struct SceneFrame {
@@ -88,7 +83,7 @@ struct SceneFrame {
   raster::Frame raster;            // colour, ids, depth, gpu_ms
   std::vector<uint8_t> mask;       // width * height, 255 where is_inner_mouth(id)
   int mask_pixels = 0;
-  MouthAlign align;
+  composite::MouthAlign align;
   Camera camera;
   int tongue_image = -1;           // index in the tongue database, -1: none shown
   bool curl = false;
@@ -116,7 +111,7 @@ class Scene {
 
   SceneFrame render(int frame, const View& view);
   Camera camera(int frame, const View& view) const;
-  MouthAlign align(int frame, const Camera& cam) const;
+  composite::MouthAlign align(int frame, const Camera& cam) const;
 
   const model::MouthRig& rig() const { return rig_; }
   const model::TongueShape& tongue_shape() const { return tongue_shape_; }
@@ -142,18 +137,5 @@ class Scene {
   glm::vec3 mouth_centre_head_{0};  // rest inner-lip midpoint in the rest head frame
   float mouth_half_width_ = 0;      // metres
 };
-
-// The frame's colour (or any RGBA image of the frame's size) resampled into
-// the mouth database's frame (bilinear), and a mask (nearest).
-Rgba8Image crop_to_db(const Rgba8Image& frame, const MouthAlign& a);
-std::vector<uint8_t> crop_mask_to_db(const std::vector<uint8_t>& mask, int width, int height, const MouthAlign& a);
-
-// The way back: `db_image` (in the mouth database's frame, e.g. what
-// Detailization made of crop_to_db's output) resampled into the frame
-// (bilinear, through to_db) and written over `frame` where `db_mask`
-// (resampled by nearest neighbour) is above 127; elsewhere the frame is
-// unchanged. Throws InputError when the sizes are not the database's.
-Rgba8Image paste_from_db(const Rgba8Image& frame, const Rgba8Image& db_image, const std::vector<uint8_t>& db_mask,
-                         const MouthAlign& a);
 
 }  // namespace im::preview

@@ -838,6 +838,12 @@ MouthDb make_mouth_db(uint64_t seed, int n, int subjects, int threads,
   MouthDb db;
   db.width = kW;
   db.height = kH;
+  // The frame by construction (make_subject, render): each subject's rest
+  // mouth is drawn centred at (120.5 + cx, 93 + cy), cx and cy uniform in
+  // [-4, 4] px, with a rest half width W0 uniform in [58, 66] px.
+  db.frame = {120.5f, 93.0f, 62.0f,
+              "by construction: the synthetic generator draws each subject's rest mouth centred at (120.5 + cx, 93 + "
+              "cy), cx and cy uniform in [-4, 4] px, rest half width uniform in [58, 66] px; these are the middles"};
   db.entries.reserve(size_t(n));
   for (int i = 0; i < n; ++i) {
     char name[32];
