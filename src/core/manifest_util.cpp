@@ -43,6 +43,32 @@ bool path_inside(const std::filesystem::path& root, const std::filesystem::path&
   return true;
 }
 
+int check_format_version(const nlohmann::json& m, const std::string& file, const std::string& format,
+                         std::initializer_list<int> versions, Problems& p, const std::string& field_prefix) {
+  const std::string want_format = "\"" + format + "\"";
+  std::string want_version;
+  for (const int v : versions)
+    want_version += (want_version.empty() ? "" : (v == *(versions.end() - 1) ? " or " : ", ")) + std::to_string(v);
+  const auto fmt = m.find("format");
+  const bool format_ok = fmt != m.end() && fmt->is_string() && fmt->get<std::string>() == format;
+  if (fmt == m.end())
+    p.add(file, field_prefix + "format", "missing; expected " + want_format);
+  else if (!format_ok)
+    p.add(file, field_prefix + "format", "expected " + want_format + ", got " + describe(*fmt));
+  int version = 0;
+  const auto ver = m.find("version");
+  if (ver == m.end()) {
+    p.add(file, field_prefix + "version", "missing; expected " + want_version);
+    return 0;
+  }
+  if (ver->is_number_integer())
+    for (const int v : versions)
+      if (ver->is_number_unsigned() ? ver->get<uint64_t>() == uint64_t(v) : ver->get<int64_t>() == int64_t(v))
+        version = v;
+  if (version == 0) p.add(file, field_prefix + "version", "expected " + want_version + ", got " + describe(*ver));
+  return format_ok ? version : 0;
+}
+
 bool parse_json_object(const std::string& text, const std::string& file, Problems& p, nlohmann::json& out) {
   try {
     out = nlohmann::json::parse(text);

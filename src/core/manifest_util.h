@@ -4,6 +4,7 @@
 #pragma once
 #include <cstddef>
 #include <filesystem>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <atomic>
 #include <string>
@@ -27,6 +28,19 @@ class Problems;
 // byte N: ...") or a top level that is not an object, reports to `p` under
 // file `file` and returns false (throws in Problems' kThrowFirst mode).
 bool parse_json_object(const std::string& text, const std::string& file, Problems& p, nlohmann::json& out);
+// The "format" and "version" keys that every manifest-based format starts
+// with (mouth and tongue databases, teeth and animation landmarks), checked
+// the same way for all: a missing or other "format" and a missing or
+// unsupported "version" (not an integer among `versions`) are reported to
+// `p` under file `file`, fields field_prefix + "format" / "version", as
+//   missing; expected "F"        expected "F", got X
+//   missing; expected 1 or 2     expected 1 or 2, got X
+// Returns the version read when it is supported, else 0. The caller goes on
+// with its other keys either way (so `db check` lists every problem); in
+// Problems' kThrowFirst mode the first problem throws.
+int check_format_version(const nlohmann::json& m, const std::string& file, const std::string& format,
+                         std::initializer_list<int> versions, Problems& p, const std::string& field_prefix = "");
+
 // Threads for PNG decoding/encoding of `jobs` files: the machines have 2 to
 // 16 cores and PNG work scales well up to a handful of threads.
 unsigned io_threads(size_t jobs);

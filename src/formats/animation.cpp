@@ -17,6 +17,7 @@
 
 #include "core/error.h"
 #include "core/manifest_util.h"
+#include "core/problems.h"
 
 namespace im {
 namespace fs = std::filesystem;
@@ -227,9 +228,10 @@ LandmarkIndices parse_landmarks(const json& o, const std::string& file, const st
       fail(it.key(), "unknown key (expected format, version, mesh, ans, chin, eye_left, eye_right, inner_lip)");
   for (const std::string& k : known)
     if (!o.contains(k)) fail(k, "missing key");
-  if (!o["format"].is_string() || o["format"].get<std::string>() != "innermouth-landmarks")
-    fail("format", "expected \"innermouth-landmarks\"");
-  if (!o["version"].is_number_integer() || o["version"].get<int64_t>() != 1) fail("version", "expected 1");
+  {
+    Problems first;  // kThrowFirst: the first problem throws "FILE: FIELD: ..."
+    check_format_version(o, file, "innermouth-landmarks", {1}, first, prefix);
+  }
   LandmarkIndices lm;
   if (!o["mesh"].is_number_integer() || o["mesh"].get<int64_t>() < 0 || o["mesh"].get<int64_t>() >= int64_t(meshes))
     fail("mesh", "expected a mesh index in [0, " + std::to_string(meshes) + ")");

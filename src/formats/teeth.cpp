@@ -100,16 +100,7 @@ void read_landmarks(const fs::path& lm, const fs::path& image, const Rgba8Image*
     pr.add(lp, "", "expected a JSON object at the top level, got " + describe(m));
     return;
   }
-  auto fmt = m.find("format");
-  if (fmt == m.end())
-    pr.add(lp, "format", std::string("missing; expected \"") + kFormat + "\"");
-  else if (!fmt->is_string() || fmt->get<std::string>() != kFormat)
-    pr.add(lp, "format", std::string("expected \"") + kFormat + "\", got " + describe(*fmt));
-  auto ver = m.find("version");
-  if (ver == m.end())
-    pr.add(lp, "version", "missing; expected 1");
-  else if (!ver->is_number_integer() || ver->get<int64_t>() != 1)
-    pr.add(lp, "version", "expected 1 (the only version this program reads), got " + describe(*ver));
+  check_format_version(m, lp, kFormat, {1}, pr);
   auto sch = m.find("scheme");
   if (sch == m.end())
     pr.add(lp, "scheme", std::string("missing; expected \"") + kScheme + "\" (iBUG 300-W / dlib 68 points)");

@@ -17,6 +17,7 @@
 #include "core/error.h"
 #include "core/manifest_util.h"
 #include "core/image.h"
+#include "pack/pack.h"
 #include "phonetics/combinations.h"
 
 namespace im {
@@ -73,10 +74,6 @@ int read_side(const nlohmann::json& m, const std::string& mp, const char* key, P
   return int(v);
 }
 
-bool is_one(const nlohmann::json& v) {
-  return v.is_number_unsigned() ? v.get<uint64_t>() == 1 : v.is_number_integer() ? v.get<long long>() == 1 : false;
-}
-
 // One file entry of the manifest.
 struct Entry {
   std::string file;   // as written
@@ -98,17 +95,7 @@ Parsed parse_manifest(const std::string& text, const std::string& mp, Problems& 
   if (!parse_json_object(text, mp, pr, m)) return out;
   out.readable = true;
 
-  auto fmt = m.find("format");
-  if (fmt == m.end())
-    pr.add(mp, "format", std::string("missing; expected \"") + kTongueDbFormat + "\"");
-  else if (!fmt->is_string() || fmt->get<std::string>() != kTongueDbFormat)
-    pr.add(mp, "format", std::string("expected \"") + kTongueDbFormat + "\", got " + describe(*fmt));
-
-  auto ver = m.find("version");
-  if (ver == m.end())
-    pr.add(mp, "version", "missing; expected 1");
-  else if (!is_one(*ver))
-    pr.add(mp, "version", "expected 1, got " + describe(*ver));
+  check_format_version(m, mp, kTongueDbFormat, {1}, pr);
 
   auto luma = m.find("luma");
   if (luma != m.end() && (!luma->is_string() || luma->get<std::string>() != "rec601"))
@@ -572,6 +559,36 @@ void write_tongue_db(const fs::path& dir, const TongueDb& db) {
     throw InputError(where(mp, "combinations", "cannot encode the manifest: " + one_line(e.what())));
   }
   write_text_atomic(manifest, text);
+}
+
+TongueDb load_tongue_db_pack(const std::filesystem::path& path) {
+  auto pack = Pack::open(path, PackKind::kTongueDb);
+  Problems p(Problems::Mode::kThrowFirst);
+  TongueDb t = parse_tongue_manifest(pack->manifest(), std::filesystem::path(path.string() + ": manifest"), p);
+  const std::string bad = pack->mismatch(size_t(t.image_count()), t.width, t.height);
+  if (!bad.empty()) throw InputError(where(path.string(), "header", bad));
+  t.dir = path;
+  t.rgba.assign(pack->data(), pack->data() + pack->header().data_bytes);
+  return t;
+}
+
+TongueDb load_tongue_db_any(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) return load_tongue_db_pack(path);
+  return load_tongue_db(path);
+}
+
+std::string tongue_image_file(const TongueDb& db, int image) {
+  for (const TongueDb::Set& s : db.sets) {
+    if (image < s.first_image || image >= s.first_image + s.count()) continue;
+    int k = image - s.first_image;
+    for (TonguePart p : {TonguePart::kIn, TonguePart::kPeak, TonguePart::kOut}) {
+      const auto& files = s.part(p);
+      if (k < int(files.size())) return files[size_t(k)];
+      k -= int(files.size());
+    }
+  }
+  return "";
 }
 
 }  // namespace im

@@ -141,4 +141,13 @@ void check_tongue_db(const std::filesystem::path& dir, Problems& p);
 // count) and throws InputError on a problem.
 void write_tongue_db(const std::filesystem::path& dir, const TongueDb& db);
 
+// A tongue database from a pack (`innermouth db pack`: manifest validated,
+// pixels copied out of the mapping) or from a directory or a pack.
+TongueDb load_tongue_db_pack(const std::filesystem::path& pack);
+TongueDb load_tongue_db_any(const std::filesystem::path& dir_or_pack);
+
+// The file (as the manifest writes it) of image `image` of db.rgba; "" when
+// the index is outside the database.
+std::string tongue_image_file(const TongueDb& db, int image);
+
 }  // namespace im
