@@ -11,15 +11,9 @@
 #include <vector>
 
 #include "bench.h"
-#include "formats/animation.h"
-#include "formats/syllables.h"
-#include "formats/teeth.h"
-#include "model/teeth_model.h"
-#include "phonetics/planner.h"
+#include "pipeline/inputs.h"
 #include "preview/scene.h"
 #include "synth/dataset.h"
-#include "teeth/teeth.h"
-#include "tonguedb/tongue_db.h"
 #include "vk/context.h"
 
 namespace fs = std::filesystem;
@@ -40,22 +34,13 @@ void bench_raster(const Options& opt, nlohmann::json& results, int width, int he
   o.mouth_images = 11;  // the mouth database is not used here
   std::printf("raster: generating the synthetic speaker ...\n");
   synth::make_dataset(o);
-  const Animation anim = load_animation(o.out / "animation.glb", o.out / "landmarks.json");
-  const TeethInput tin = load_teeth(o.out / "teeth.png", o.out / "teeth-landmarks.json");
-  const model::TeethModel teeth = model::build_teeth_model(teeth::extract_teeth(tin));
-  const TongueDb db = load_tongue_db(o.out / "tongue-db");
-  const phon::Plan plan = phon::plan_tongue(load_syllable_file(o.out / "syllables.txt", anim.frames()), anim.frames(),
-                                            phon::shapes_from_db(db));
-  const Rgba8Image wall = load_wall(o.out / "wall.png");
-
+  const std::unique_ptr<pipeline::SceneInputs> in = pipeline::load_scene_inputs(pipeline::dataset_files(o.out));
+  const Animation& anim = in->anim;
   vk::ContextOptions co;
   co.device = opt.device;
   vk::Context ctx(co);
-  preview::SceneOptions so;
-  so.width = width;
-  so.height = height;
   const auto t_setup = Clock::now();
-  preview::Scene scene(ctx, anim, teeth, db, plan, wall, so);
+  preview::Scene scene(ctx, anim, in->teeth, in->tongue_db, in->plan, in->wall, in->scene_options(width, height));
   const double setup_ms = ms_since(t_setup);
   const preview::View views[2] = {{}, {true, 30, 12}};
   const char* view_names[2] = {"0,0", "30,12"};

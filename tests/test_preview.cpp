@@ -18,7 +18,7 @@
 #include "core/error.h"
 #include "core/image.h"
 #include "formats/animation.h"
-#include "formats/syllables.h"
+#include "phonetics/syllables.h"
 #include "formats/teeth.h"
 #include "model/teeth_model.h"
 #include "phonetics/planner.h"
@@ -27,7 +27,9 @@
 #include "vk/check.h"
 #include "synth/dataset.h"
 #include "teeth/teeth.h"
+#include "pipeline/inputs.h"
 #include "test_support.h"
+#include "tonguedb/schedule.h"
 #include "tonguedb/tongue_db.h"
 
 namespace fs = std::filesystem;
@@ -41,13 +43,14 @@ namespace {
 struct World {
   im::test::TempDir tmp{"preview"};  // removed at exit
   fs::path dir = tmp.path();
-  std::unique_ptr<Animation> anim;
-  TeethInput teeth_in;
-  teeth::TeethExtraction ex;
-  model::TeethModel teeth;
-  TongueDb db;
-  phon::Plan plan;
-  Rgba8Image wall;
+  std::unique_ptr<pipeline::SceneInputs> in;  // the inputs as preview and render load them
+  const Animation* anim = nullptr;
+  const TeethInput* teeth_in = nullptr;
+  const teeth::TeethExtraction* ex = nullptr;
+  const model::TeethModel* teeth = nullptr;
+  const TongueDb* db = nullptr;
+  const phon::Plan* plan = nullptr;
+  const Rgba8Image* wall = nullptr;
 };
 
 World& world() {
@@ -57,15 +60,14 @@ World& world() {
     o.out = w.dir / "ds";
     o.mouth_images = 11;
     synth::make_dataset(o);
-    const fs::path d = o.out;
-    w.anim = std::make_unique<Animation>(load_animation(d / "animation.glb", d / "landmarks.json"));
-    w.teeth_in = load_teeth(d / "teeth.png", d / "teeth-landmarks.json");
-    w.ex = teeth::extract_teeth(w.teeth_in);
-    w.teeth = model::build_teeth_model(w.ex);
-    w.db = load_tongue_db(d / "tongue-db");
-    w.plan = phon::plan_tongue(load_syllable_file(d / "syllables.txt", w.anim->frames()), w.anim->frames(),
-                               phon::shapes_from_db(w.db));
-    w.wall = load_wall(d / "wall.png");
+    w.in = pipeline::load_scene_inputs(pipeline::dataset_files(o.out));
+    w.anim = &w.in->anim;
+    w.teeth_in = &w.in->teeth_in;
+    w.ex = &w.in->extraction;
+    w.teeth = &w.in->teeth;
+    w.db = &w.in->tongue_db;
+    w.plan = &w.in->plan;
+    w.wall = &w.in->wall;
     return true;
   }();
   (void)made;
@@ -80,7 +82,7 @@ preview::Scene& scene(int w, int h) {
     preview::SceneOptions so;
     so.width = w;
     so.height = h;
-    s = std::make_unique<preview::Scene>(ctx(), *W.anim, W.teeth, W.db, W.plan, W.wall, so);
+    s = std::make_unique<preview::Scene>(ctx(), *W.anim, *W.teeth, *W.db, *W.plan, *W.wall, so);
   }
   return *s;
 }
@@ -167,7 +169,7 @@ TEST_F(Preview, TongueShowsOnItsScheduledFrames) {
   preview::Scene& s = scene(640, 360);
   int with = 0, shown = 0;
   for (int f = 0; f < world().anim->frames(); f += 3) {
-    const model::TongueFrame tf = model::tongue_frame(world().plan, world().db, f);
+    const im::TongueFrame tf = im::tongue_frame(*world().plan, *world().db, f);
     const preview::SceneFrame sf = s.render(f, {});
     EXPECT_EQ(sf.tongue_image, tf.image) << f;
     EXPECT_EQ(sf.curl, tf.curl) << f;
@@ -193,7 +195,7 @@ TEST_F(Preview, MouthAlignmentMapsTheMouthCentreAndInverts) {
   for (int f : {0, 22, widest_frame()}) {
     for (preview::View v : {preview::View{}, preview::View{true, 30, 10}}) {
       const preview::Camera cam = s.camera(f, v);
-      const preview::MouthAlign al = s.align(f, cam);
+      const composite::MouthAlign al = s.align(f, cam);
       const glm::vec3 c = al.to_db * glm::vec3(al.centre_px, 1);
       EXPECT_NEAR(c.x, 120.5f, 1e-3f);
       EXPECT_NEAR(c.y, 93.0f, 1e-3f);
@@ -210,7 +212,7 @@ TEST_F(Preview, MouthAlignmentMapsTheMouthCentreAndInverts) {
   }
   // The cropped mask of the widest opening sits around the database frame's centre.
   const preview::SceneFrame sf = s.render(widest_frame(), {});
-  const std::vector<uint8_t> m = preview::crop_mask_to_db(sf.mask, 640, 360, sf.align);
+  const std::vector<uint8_t> m = composite::crop_mask_to_db(sf.mask, 640, 360, sf.align);
   double sx = 0, sy = 0, n = 0;
   for (int y = 0; y < 201; ++y)
     for (int x = 0; x < 241; ++x)
@@ -226,13 +228,13 @@ TEST_F(Preview, CropAndPasteBackRoundTrip) {
   const int W = 640, H = 360;
   preview::Scene& s = scene(W, H);
   const preview::SceneFrame sf = s.render(widest_frame(), preview::View{true, 33, 0});
-  const Rgba8Image crop = preview::crop_to_db(sf.raster.colour, sf.align);
-  const std::vector<uint8_t> cmask = preview::crop_mask_to_db(sf.mask, W, H, sf.align);
+  const Rgba8Image crop = composite::crop_to_db(sf.raster.colour, sf.align);
+  const std::vector<uint8_t> cmask = composite::crop_mask_to_db(sf.mask, W, H, sf.align);
   // Paste a flat colour back: it lands exactly on the frame's mask (up to the
   // nearest-neighbour resampling at the edge) and nowhere else.
   Rgba8Image flat(crop.width, crop.height);
   for (size_t i = 0; i < flat.px.size(); i += 4) flat.px[i] = 255, flat.px[i + 3] = 255;
-  const Rgba8Image out = preview::paste_from_db(sf.raster.colour, flat, cmask, sf.align);
+  const Rgba8Image out = composite::paste_from_db(sf.raster.colour, flat, cmask, sf.align);
   int changed = 0, on_mask = 0, off_mask_changed = 0;
   for (size_t i = 0; i < sf.mask.size(); ++i) {
     const bool diff = !std::equal(out.px.begin() + i * 4, out.px.begin() + i * 4 + 4, sf.raster.colour.px.begin() + i * 4);
@@ -255,14 +257,14 @@ TEST_F(Preview, CropAndPasteBackRoundTrip) {
   EXPECT_EQ(off_mask_changed, 0);
   // The crop itself pasted back reproduces the frame inside the mask, up to
   // two bilinear resamplings.
-  const Rgba8Image same = preview::paste_from_db(sf.raster.colour, crop, cmask, sf.align);
+  const Rgba8Image same = composite::paste_from_db(sf.raster.colour, crop, cmask, sf.align);
   double err = 0;
   int n = 0;
   for (size_t i = 0; i < sf.mask.size(); ++i)
     if (sf.mask[i])
       for (int c = 0; c < 3; ++c) err += std::abs(int(same.px[i * 4 + c]) - int(sf.raster.colour.px[i * 4 + c])), ++n;
   EXPECT_LT(err / n, 12.0);
-  EXPECT_THROW(preview::paste_from_db(sf.raster.colour, Rgba8Image(10, 10), cmask, sf.align), InputError);
+  EXPECT_THROW(composite::paste_from_db(sf.raster.colour, Rgba8Image(10, 10), cmask, sf.align), InputError);
 }
 
 TEST_F(Preview, TipsFollowTheRig) {
@@ -379,6 +381,42 @@ TEST(PreviewCli, WritesEveryPerFrameImageAndTheJson) {
   EXPECT_GT(j["frames"][0]["mask_pixels"].get<int>(), 0);
   EXPECT_EQ(j["frames"][0]["to_db"].size(), 2u);
   EXPECT_FALSE(fs::exists(out.string() + ".partial-" + std::to_string(::getpid())));
+}
+
+TEST(PreviewCli, MouthCropsFollowTheMouthDatabasesFrame) {
+  // The same frame aligned to the dataset's mouth database (its manifest's
+  // frame: (120.5, 93), half width 62) and to one framed otherwise.
+  im::test::TempDir t("pvframe");
+  const fs::path ds = world().dir / "ds";
+  nlohmann::json m = nlohmann::json::parse(im::test::slurp(ds / "mouth-db" / "manifest.json"));
+  ASSERT_EQ(m["version"], 2);
+  ASSERT_EQ(m["frame"]["mouth_centre"], nlohmann::json::array({120.5, 93.0}));
+  m["frame"] = {{"mouth_centre", {100.0, 80.0}}, {"mouth_half_width", 50.0}};
+  fs::create_directories(t.path() / "mdb");
+  write_text_atomic(t.path() / "mdb" / "manifest.json", m.dump());  // the manifest alone is read
+  const std::string f = std::to_string(widest_frame());
+  auto run = [&](const std::string& name, const std::string& extra) {
+    auto r = im::test::run_cli("preview --dataset " + ds.string() + " --out " + (t.path() / name).string() +
+                                   " --frames " + f + " --size 320x180 --view 10,5" + extra,
+                               t.path());
+    EXPECT_EQ(r.code, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(im::test::slurp(t.path() / name / "frames.json"));
+    const auto& a = j["frames"][0];
+    auto mat = [](const nlohmann::json& r) {
+      glm::mat3 M(1.0f);
+      for (int i = 0; i < 2; ++i)
+        for (int k = 0; k < 3; ++k) M[k][i] = r[i][k].get<float>();
+      return M;
+    };
+    return std::pair{mat(a["to_db"]), mat(a["to_frame"])};
+  };
+  const auto [to_db0, to_frame0] = run("default", "");
+  const auto [to_db1, to_frame1] = run("framed", " --mouth-db " + (t.path() / "mdb").string());
+  const glm::vec3 centre = to_db1 * (to_frame0 * glm::vec3(120.5f, 93.0f, 1.0f));
+  EXPECT_NEAR(centre.x, 100.0f, 1e-2);
+  EXPECT_NEAR(centre.y, 80.0f, 1e-2);
+  EXPECT_NEAR(glm::length(glm::vec2(to_db1[0])) / glm::length(glm::vec2(to_db0[0])), 50.0f / 62.0f, 1e-4);
+  (void)to_frame1;
 }
 
 TEST(PreviewCli, BadArgumentsAndInputsExitCleanly) {

@@ -18,27 +18,7 @@ Runner setup_plan(CLI::App& app);     // plan
 Runner setup_teeth(CLI::App& app);    // teeth
 Runner setup_preview(CLI::App& app);  // preview
 
-// The preview command's arguments and body (the demo calls it too).
-struct PreviewArgs {
-  std::string dataset, animation, landmarks, teeth, teeth_landmarks, syllables, tongue_db, wall, out, frames, view,
-      size = "1280x720", device;
-  bool force = false, quiet = false;
-};
-int run_preview(const PreviewArgs& a);
-
-}  // namespace im::cli
-
-namespace im::teeth {
-struct TeethExtraction;
-}
-namespace im::model {
-struct TeethModel;
-}
-
-namespace im::cli {
-
-// teeth.json (docs/formats.md): the extraction and the model's numbers; by
-// `teeth` and in `preview`'s teeth/.
-std::string teeth_summary_json(const teeth::TeethExtraction& ex, const model::TeethModel& m, const std::string& image);
+// Progress lines on stderr, or none when `quiet`.
+std::function<void(const std::string&)> say_unless(bool quiet);
 
 }  // namespace im::cli

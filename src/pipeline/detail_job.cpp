@@ -1,0 +1,114 @@
+#include "pipeline/detail_job.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <vector>
+
+#include "core/error.h"
+#include "detail/detail.h"
+#include "detail/grid.h"
+#include "mouthdb/mouth_db.h"
+#include "pipeline/device.h"
+#include "vk/context.h"
+
+namespace im::pipeline {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+bool is_image_file(const fs::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".bmp" || e == ".tif" || e == ".tiff";
+}
+
+// The frames of --input: one file, or every image file of a directory in name order.
+std::vector<fs::path> list_frames(const fs::path& p, const char* option) {
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) {
+    std::vector<fs::path> v;
+    for (const auto& e : fs::directory_iterator(p, ec))
+      if (e.is_regular_file() && is_image_file(e.path())) v.push_back(e.path());
+    std::sort(v.begin(), v.end());
+    if (v.empty()) throw InputError(where(p.string(), "", std::string("no image files in directory (") + option + ")"));
+    return v;
+  }
+  if (!fs::exists(p, ec)) throw InputError(where(p.string(), "", std::string("no such file or directory (") + option + ")"));
+  return {p};
+}
+
+}  // namespace
+
+Rgba8Image side_by_side(const Rgba8Image& a, const Rgba8Image& b) {
+  const int gap = 4;
+  Rgba8Image s(a.width + gap + b.width, std::max(a.height, b.height));
+  for (size_t i = 0; i < s.px.size(); i += 4) s.px[i] = s.px[i + 1] = s.px[i + 2] = 40, s.px[i + 3] = 255;
+  for (int y = 0; y < a.height; ++y) std::copy(a.at(0, y), a.at(0, y) + size_t(a.width) * 4, s.at(0, y));
+  for (int y = 0; y < b.height; ++y) std::copy(b.at(0, y), b.at(0, y) + size_t(b.width) * 4, s.at(a.width + gap, y));
+  for (size_t i = 3; i < s.px.size(); i += 4) s.px[i] = 255;
+  return s;
+}
+
+void run_detail(const DetailJob& a, const Say& say) {
+  const std::vector<fs::path> frames = list_frames(a.input, "--input");
+  const bool sequence = fs::is_directory(a.input);
+  std::error_code ec;
+  const bool mask_dir = fs::is_directory(a.mask, ec);
+  if (!mask_dir && !fs::exists(a.mask, ec)) throw InputError(where(a.mask, "", "no such file or directory (--mask)"));
+  if (!sequence && mask_dir) throw UsageError("--mask: a directory of masks needs --input to be a directory too");
+  if (sequence && fs::exists(a.out, ec) && !fs::is_directory(a.out, ec))
+    throw UsageError("--out: must be a directory when --input is a directory");
+  if (sequence && !a.before_after.empty()) throw UsageError("--before-after: only for a single --input image");
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const MouthDb db = load_mouth_db(a.mouth_db);
+  std::unique_ptr<vk::Context> ctx;
+  if (!a.cpu) ctx = std::make_unique<vk::Context>(context_options(a.device));
+  Detailer det(ctx.get(), db, a.cpu ? Backend::Cpu : Backend::Vulkan);
+  char line[1024];
+  if (say) {
+    std::snprintf(line, sizeof line, "innermouth detail: %d database images %dx%d on %s (%.0f ms to load)", db.count(),
+                  db.width, db.height, ctx ? ctx->device_name().c_str() : "CPU",
+                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    say(line);
+  }
+  std::vector<uint8_t> shared_mask;
+  if (!mask_dir) shared_mask = read_mask(a.mask, db.width, db.height);
+  if (sequence) fs::create_directories(a.out, ec);
+  if (sequence && !a.nnf.empty()) fs::create_directories(a.nnf, ec);
+
+  DetailOptions opt;
+  opt.seamless = a.seamless;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const fs::path& f = frames[i];
+    const Rgba8Image frame = read_image(f);
+    if (frame.width != db.width || frame.height != db.height)
+      throw InputError(where(f.string(), "size",
+                             "expected " + std::to_string(db.width) + "x" + std::to_string(db.height) +
+                                 " (the mouth database's size), got " + std::to_string(frame.width) + "x" +
+                                 std::to_string(frame.height)));
+    const std::vector<uint8_t> mask =
+        mask_dir ? read_mask(a.mask / f.filename(), db.width, db.height) : shared_mask;
+    std::vector<NnfEntry> nnf;
+    DetailStats st;
+    const Rgba8Image out = det.run(frame, mask, opt, &nnf, &st);
+    const fs::path out_path = sequence ? a.out / (f.stem().string() + ".png") : a.out;
+    write_image_atomic(out_path, out);
+    if (!a.nnf.empty()) write_text_atomic(sequence ? a.nnf / (f.stem().string() + ".csv") : a.nnf, nnf_to_csv(nnf));
+    if (!a.before_after.empty()) write_image_atomic(a.before_after, side_by_side(frame, out));
+    if (say) {
+      std::snprintf(line, sizeof line,
+                    "[%zu/%zu] %s: %zu patches searched; search %.0f ms, blend %.0f ms, poisson %.0f ms (GPU %.0f ms)"
+                    " -> %s",
+                    i + 1, frames.size(), f.filename().c_str(), st.searched, st.search_ms, st.blend_ms, st.poisson_ms,
+                    st.gpu_ms, out_path.c_str());
+      say(line);
+    }
+  }
+  if (ctx) check_validation(*ctx);
+}
+
+}  // namespace im::pipeline

@@ -1,0 +1,144 @@
+#include "pipeline/preview_job.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "composite/mouth_align.h"
+#include "core/frame_range.h"
+#include "core/staged_dir.h"
+#include "pipeline/device.h"
+#include "pipeline/teeth_job.h"
+#include "vk/context.h"
+
+namespace im::pipeline {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+template <class... A>
+std::string format(const char* fmt, A... args) {
+  char buf[1024];
+  std::snprintf(buf, sizeof buf, fmt, args...);
+  return buf;
+}
+
+nlohmann::json mat23(const glm::mat3& m) { return {{m[0][0], m[1][0], m[2][0]}, {m[0][1], m[1][1], m[2][1]}}; }
+
+// frames.json's header (docs/formats.md "Preview").
+nlohmann::ordered_json frames_json(const PreviewJob& job, const SceneInputs& in, const vk::Context& ctx,
+                                   const preview::Scene& scene) {
+  nlohmann::ordered_json fj;
+  fj["format"] = "innermouth-preview";
+  fj["version"] = 1;
+  fj["animation"] = job.inputs.animation.string();
+  fj["width"] = job.width;
+  fj["height"] = job.height;
+  fj["camera"] = job.view.orbit || !in.anim.has_camera() ? "orbit" : "gltf";
+  fj["view"] = {job.view.yaw_deg, job.view.pitch_deg};
+  fj["device"] = ctx.device_name();
+  fj["rig"] = {{"rest_frame", scene.rig().rest_frame()}, {"metres_per_eye_unit", scene.rig().scale()},
+               {"ans_to_upper_tip", scene.rig().ans_distance()}, {"chin_to_lower_tip", scene.rig().chin_distance()}};
+  fj["ids"] = {{"0", "none"}, {"1", "face"}, {"2", "upper teeth"}, {"3", "lower teeth"}, {"4", "tongue"}, {"5", "wall"}};
+  return fj;
+}
+
+// One frame's entry of frames.json.
+nlohmann::ordered_json frame_json(const preview::SceneFrame& sf, const std::string& file, const TongueDb& db) {
+  nlohmann::ordered_json j;
+  j["frame"] = sf.frame;
+  j["file"] = file;
+  j["mask_pixels"] = sf.mask_pixels;
+  j["to_db"] = mat23(sf.align.to_db);
+  j["to_frame"] = mat23(sf.align.to_frame);
+  j["upper_tip"] = {sf.upper_tip.x, sf.upper_tip.y, sf.upper_tip.z};
+  j["lower_tip"] = {sf.lower_tip.x, sf.lower_tip.y, sf.lower_tip.z};
+  if (sf.tongue_image >= 0)
+    j["tongue"] = {{"image", tongue_image_file(db, sf.tongue_image)}, {"curl", sf.curl}, {"z_tip", sf.tongue.z_tip},
+                   {"mu", sf.tongue.mu}, {"x_tip", sf.tongue.x_tip}};
+  else
+    j["tongue"] = nullptr;
+  j["gpu_ms"] = sf.raster.gpu_ms;
+  return j;
+}
+
+}  // namespace
+
+Rgba8Image ids_image(const raster::Frame& f) {
+  static const uint8_t pal[6][3] = {{0, 0, 0}, {110, 110, 110}, {255, 255, 255}, {120, 190, 255}, {230, 40, 40},
+                                    {140, 80, 30}};
+  Rgba8Image img(f.width, f.height);
+  for (size_t i = 0; i < f.ids.size(); ++i) {
+    const uint32_t id = f.ids[i] < 6 ? f.ids[i] : 0;
+    uint8_t* p = img.px.data() + i * 4;
+    p[0] = pal[id][0];
+    p[1] = pal[id][1];
+    p[2] = pal[id][2];
+    p[3] = 255;
+  }
+  return img;
+}
+
+std::vector<uint16_t> depth16(const std::vector<float>& depth) {
+  std::vector<uint16_t> d16(depth.size());
+  for (size_t i = 0; i < d16.size(); ++i) d16[i] = uint16_t(std::lround(std::clamp(depth[i], 0.0f, 1.0f) * 65535.0f));
+  return d16;
+}
+
+void run_preview(const PreviewJob& job, const Say& say_line) {
+  auto say = [&](const std::string& s) {
+    if (say_line) say_line(s);
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::unique_ptr<SceneInputs> in = load_scene_inputs(job.inputs);
+  const std::vector<int> frames = parse_frame_range(job.frames, in->anim.frames());
+  StagedDir out(job.out, job.force);
+  const teeth::TeethExtraction& ex = in->extraction;
+  say(format("innermouth preview: %d frames of %s, teeth %s (%s), %zu tongue combinations; inputs read in %.1f s",
+             in->anim.frames(), job.inputs.animation.c_str(), job.inputs.teeth.c_str(),
+             ex.lower.found ? "both rows" : "upper row only", in->plan.combinations.size(),
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
+
+  vk::Context ctx(context_options(job.device));
+  preview::Scene scene(ctx, in->anim, in->teeth, in->tongue_db, in->plan, in->wall,
+                       in->scene_options(job.width, job.height));
+
+  write_teeth_outputs(out / "teeth", in->teeth_in, ex, in->teeth, job.inputs.teeth.filename().string(),
+                      /*with_gltf=*/false);
+  for (const char* sub : {"colour", "mask", "ids", "depth", "mouth", "mouth-mask"}) fs::create_directories(out / sub);
+
+  nlohmann::ordered_json fj = frames_json(job, *in, ctx, scene);
+  nlohmann::ordered_json entries = nlohmann::ordered_json::array();
+  double gpu_total = 0;
+  const auto tr = std::chrono::steady_clock::now();
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const int f = frames[k];
+    const preview::SceneFrame sf = scene.render(f, job.view);
+    char name[32];
+    std::snprintf(name, sizeof name, "%04d.png", f);
+    write_image_atomic(out / "colour" / name, sf.raster.colour);
+    write_grey_atomic(out / "mask" / name, job.width, job.height, sf.mask.data());
+    write_image_atomic(out / "ids" / name, ids_image(sf.raster));
+    write_grey16_atomic(out / "depth" / name, job.width, job.height, depth16(sf.raster.depth).data());
+    write_image_atomic(out / "mouth" / name, composite::crop_to_db(sf.raster.colour, sf.align));
+    const std::vector<uint8_t> mm = composite::crop_mask_to_db(sf.mask, job.width, job.height, sf.align);
+    write_grey_atomic(out / "mouth-mask" / name, sf.align.db_width, sf.align.db_height, mm.data());
+    entries.push_back(frame_json(sf, name, in->tongue_db));
+    gpu_total += std::max(0.0, sf.raster.gpu_ms);
+    say(format("[%zu/%zu] frame %d: mask %d px, tongue %s, GPU %.1f ms", k + 1, frames.size(), f, sf.mask_pixels,
+               sf.tongue_image >= 0 ? tongue_image_file(in->tongue_db, sf.tongue_image).c_str() : "none",
+               sf.raster.gpu_ms));
+  }
+  fj["frames"] = entries;
+  write_text_atomic(out / "frames.json", fj.dump(1) + "\n");
+  check_validation(ctx);
+  out.commit();
+  say(format("innermouth preview: %zu frames in %.1f s (GPU %.1f ms a frame) -> %s", frames.size(),
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - tr).count(),
+             gpu_total / double(frames.size()), out.out().c_str()));
+}
+
+}  // namespace im::pipeline
