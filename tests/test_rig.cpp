@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -140,7 +141,7 @@ TEST(Rig, TipsBehindTheLipsAtRestAndLowerOpensWithTheMouth) {
   const float gap_rest = glm::length(s.rig.lower_tip(r) - s.rig.upper_tip(r));
   const float gap_open = glm::length(s.rig.lower_tip(fo) - s.rig.upper_tip(fo));
   std::printf("[ info ] rest frame %d, widest frame %d: tip gap %.2f -> %.2f mm, jaw %.2f deg\n", r, fo, gap_rest * 1e3,
-              gap_open * 1e3, s.rig.jaw_angle(fo) * 180 / 3.14159265);
+              gap_open * 1e3, s.rig.jaw_angle(fo) * 180 / std::numbers::pi);
   EXPECT_GT(gap_open, gap_rest + 0.05f * D);
   const im::model::HeadFrame ho = im::model::head_frame(s.anim.landmarks(fo));
   EXPECT_LT(to_head(ho, s.rig.lower_tip(fo)).y, to_head(ho, s.rig.upper_tip(fo)).y - 0.03f * D);
@@ -203,7 +204,7 @@ TEST(Rig, LowerRowTurnsWithTheJaw) {
     worst_edge = std::max(worst_edge, glm::length(glm::vec3(L * side) - glm::vec3(J * (L0 * side))) / D);
   }
   std::printf("[ info ] lower row vs the rigid jaw: tip %.4f, side %.4f eye units, angle %.3f deg at worst\n", worst_tip,
-              worst_edge, worst_angle * 180 / 3.14159265);
+              worst_edge, worst_angle * 180 / std::numbers::pi);
   EXPECT_LT(worst_tip, 0.02f);
   EXPECT_LT(worst_edge, 0.02f);
 }

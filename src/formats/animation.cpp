@@ -10,6 +10,7 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -458,7 +459,7 @@ float Animation::mouth_open_area(int frame) const {
 float Animation::head_yaw_deg(int frame) const {
   const Landmarks l = landmarks(frame);
   const glm::vec3 e = l.eye_left - l.eye_right;
-  return float(std::atan2(-double(e.z), double(e.x)) * 180.0 / 3.14159265358979323846);
+  return float(std::atan2(-double(e.z), double(e.x)) * 180.0 / std::numbers::pi);
 }
 
 // --- Loading ------------------------------------------------------------------
@@ -699,7 +700,8 @@ Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
     const tinygltf::Camera& cam = model.cameras[size_t(c)];
     if (cam.type != "perspective") continue;
     const double yfov = cam.perspective.yfov, zn = cam.perspective.znear;
-    if (!std::isfinite(yfov) || yfov <= 0 || yfov >= 3.141592653589793) rd.fail(cf + ".perspective.yfov", "expected an angle in (0, pi) radians");
+    if (!std::isfinite(yfov) || yfov <= 0 || yfov >= std::numbers::pi)
+      rd.fail(cf + ".perspective.yfov", "expected an angle in (0, pi) radians");
     if (!std::isfinite(zn) || zn <= 0) rd.fail(cf + ".perspective.znear", "expected a positive number");
     A.camera_node_ = int(n);
     A.camera_yfov_ = float(yfov);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <glm/gtc/matrix_transform.hpp>
+#include <numbers>
 #include <stdexcept>
 
 #include "core/error.h"
@@ -11,8 +12,6 @@
 namespace im::model {
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Rotation about +X by `a` radians (right-handed), as a 3x3 matrix.
 glm::dmat3 rot_x(double a) {
@@ -107,8 +106,8 @@ MouthRig::MouthRig(const Animation& anim, const RigOptions& opt) {
   for (int f = 0; f < n; ++f) {
     const DFrame h = head_frame_d(lm_[f]);
     double d = jaw_phi(h, glm::dvec3(lm_[f].chin)) - phi_rest;
-    while (d > kPi) d -= 2 * kPi;
-    while (d <= -kPi) d += 2 * kPi;
+    while (d > std::numbers::pi) d -= 2 * std::numbers::pi;
+    while (d <= -std::numbers::pi) d += 2 * std::numbers::pi;
     dphi_[f] = float(d);
     const glm::dmat3 Rl = h.R * rot_x(d);
     const glm::dvec3 ut = h.o + h.R * o_u;

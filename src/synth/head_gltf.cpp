@@ -9,6 +9,7 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
@@ -23,7 +24,6 @@ using glm::dvec2;
 using glm::dvec3;
 using nlohmann::json;
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kN = 160;      // vertices around each ring; a multiple of 4 so corners and midline are vertices
 constexpr int kRings = 110;  // ring 0 is the inner lip contour
 constexpr int kTex = 1024;   // skin texture side
@@ -61,7 +61,7 @@ struct Face {
   dvec3 C{0, 0.03, -0.085};
   dvec3 a, ex{1, 0, 0}, ey;
   double R = 0.09;  // q-plane metres per radian (about |mouth - C|, so q is nearly metric at the lips)
-  double Q = kPi * 0.09;
+  double Q = std::numbers::pi * 0.09;
   double w = 0.025;  // inner lip half-width: the corners are at q = (+-w, 0)
   // Feature sizes (jittered per seed).
   double eye_x = 0.0315, eye_y = 0.075;
@@ -194,7 +194,7 @@ void ring_angle(int j, double& c, double& s) {
   const double sgn_s = j <= kN / 2 ? 1.0 : -1.0;
   double sgn_c = 1.0;
   if (m > kN / 4) { m = kN / 2 - m; sgn_c = -1.0; }  // 0..kN/4
-  const double ang = 2 * kPi * m / kN;
+  const double ang = 2 * std::numbers::pi * m / kN;
   c = (m == kN / 4) ? 0.0 : sgn_c * std::cos(ang);
   s = (m == 0) ? 0.0 : sgn_s * std::sin(ang);
   if (m == kN / 4) s = sgn_s * 1.0;
@@ -305,7 +305,7 @@ struct Painter {
       const double xl = s * X;  // mirrored so the arc is drawn once
       const double t = (xl - 0.012) / 0.046;
       if (t < -0.15 || t > 1.15) continue;
-      const double yarc = f.brow_y + 0.002 + 0.0055 * std::sin(kPi * clamp01(t * 1.25) * 0.85) - 0.004 * t;
+      const double yarc = f.brow_y + 0.002 + 0.0055 * std::sin(std::numbers::pi * clamp01(t * 1.25) * 0.85) - 0.004 * t;
       const double th = 0.0058 * (1 - 0.55 * clamp01(t));
       const double m = smoothstep(th * 0.5 + 0.0008, th * 0.5 - 0.0008, std::abs(Y - yarc)) *
                        smoothstep(-0.15, 0.05, t) * smoothstep(1.15, 0.9, t) * front;
@@ -420,10 +420,9 @@ struct Painter {
 // --- The binary buffer and accessors ------------------------------------------
 
 glm::quat head_quat(const HeadPose& h) {
-  const double d2r = kPi / 180;
-  const glm::dquat qy = glm::angleAxis(h.yaw_deg * d2r, dvec3(0, 1, 0));
-  const glm::dquat qx = glm::angleAxis(h.pitch_deg * d2r, dvec3(1, 0, 0));
-  const glm::dquat qz = glm::angleAxis(h.roll_deg * d2r, dvec3(0, 0, 1));
+  const glm::dquat qy = glm::angleAxis(glm::radians(h.yaw_deg), dvec3(0, 1, 0));
+  const glm::dquat qx = glm::angleAxis(glm::radians(h.pitch_deg), dvec3(1, 0, 0));
+  const glm::dquat qz = glm::angleAxis(glm::radians(h.roll_deg), dvec3(0, 0, 1));
   return glm::quat(glm::normalize(qy * qx * qz));
 }
 
@@ -546,7 +545,7 @@ std::vector<HeadPose> head_track(uint64_t seed, const std::vector<TimedSyllable>
   std::vector<HeadPose> out(std::max(0, frames));
   Rng rng(seed_for(seed, 12));
   double ph[7];
-  for (double& p : ph) p = 2 * kPi * rng.uniform();
+  for (double& p : ph) p = 2 * std::numbers::pi * rng.uniform();
   const double ts = double(fps) / kFps;
   const double f0 = syllables.empty() ? 12 : syllables.front().frame;
   const double end = sentence_end(syllables);
@@ -556,10 +555,12 @@ std::vector<HeadPose> head_track(uint64_t seed, const std::vector<TimedSyllable>
     HeadPose& h = out[f];
     h.yaw_deg = kHeadTurnDeg * up - (kHeadTurnDeg - 6.0) * down;
     const double talk = smoothstep(f0 - 2, f0 + 4, t) * smoothstep(end, end - 6, t);
-    h.pitch_deg = 1.8 * std::sin(2 * kPi * sec / 1.7 + ph[0]) + 1.0 * talk * std::sin(2 * kPi * sec / 0.55 + ph[1]);
-    h.roll_deg = 1.2 * std::sin(2 * kPi * sec / 2.9 + ph[2]);
-    h.translation = {0.003 * std::sin(2 * kPi * sec / 2.3 + ph[3]), 0.002 * std::sin(2 * kPi * sec / 1.9 + ph[4]),
-                     0.003 * std::sin(2 * kPi * sec / 3.1 + ph[5])};
+    h.pitch_deg = 1.8 * std::sin(2 * std::numbers::pi * sec / 1.7 + ph[0]) +
+                  1.0 * talk * std::sin(2 * std::numbers::pi * sec / 0.55 + ph[1]);
+    h.roll_deg = 1.2 * std::sin(2 * std::numbers::pi * sec / 2.9 + ph[2]);
+    h.translation = {0.003 * std::sin(2 * std::numbers::pi * sec / 2.3 + ph[3]),
+                     0.002 * std::sin(2 * std::numbers::pi * sec / 1.9 + ph[4]),
+                     0.003 * std::sin(2 * std::numbers::pi * sec / 3.1 + ph[5])};
   }
   return out;
 }
@@ -750,7 +751,7 @@ HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyl
     head_rot.insert(head_rot.end(), {hq.x, hq.y, hq.z, hq.w});
     head_tr.insert(head_tr.end(), {head_t.x + float(head[f].translation[0]), head_t.y + float(head[f].translation[1]),
                                    head_t.z + float(head[f].translation[2])});
-    const glm::quat jq(glm::angleAxis(mouth[f].jaw_deg * kPi / 180, dvec3(1, 0, 0)));
+    const glm::quat jq(glm::angleAxis(mouth[f].jaw_deg * std::numbers::pi / 180, dvec3(1, 0, 0)));
     jaw_rot.insert(jaw_rot.end(), {jq.x, jq.y, jq.z, jq.w});
     for (int t = 0; t < 5; ++t) morph.push_back(float(mouth[f].weights[t]));
   }

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <numeric>
 #include <thread>
 
@@ -18,7 +19,6 @@ namespace {
 constexpr int kW = kMouthImageWidth, kH = kMouthImageHeight;
 constexpr int kLabels = 11;
 enum Label { kA, kI, kU, kE, kO, kTe, kRe, kJe, kTh, kFa, kVa };
-constexpr float kPi = 3.14159265358979f;
 
 // ---------------------------------------------------------------- small maths
 
@@ -469,7 +469,7 @@ ToothCol tooth_at(const Subject& S, const Pose& P, float x, bool lower) {
   const float dd = t.db - 0.5f * S.gap;
   const float round = dd < rr ? rr - std::sqrt(std::max(0.0f, rr * rr - sq(rr - std::max(0.0f, dd)))) : 0.0f;
   const float tilt = T.tilt * (t.tl - 0.5f) * (xb1 - xb0);
-  const float pap = 3.2f * (1.0f - std::sin(kPi * t.tl));
+  const float pap = 3.2f * (1.0f - std::sin(std::numbers::pi_v<float> * t.tl));
   if (!lower) {
     const float base = P.yU + smile - T.lift;
     t.edge = base - cusp - round + tilt;
@@ -636,7 +636,7 @@ float interproximal(const Subject& S, const ToothCol& t) {
 
 C3 upper_tooth_color(const ToothCol& t, const Subject& S, float x, float y, const Tex& T) {
   const float v = clamp01((y - t.margin) / std::max(1.0f, t.edge - t.margin));
-  C3 col = t.base * (0.86f + 0.14f * std::sqrt(std::sin(kPi * t.tl))) * interproximal(S, t);
+  C3 col = t.base * (0.86f + 0.14f * std::sqrt(std::sin(std::numbers::pi_v<float> * t.tl))) * interproximal(S, t);
   col = col * mixc(C3{0.93f, 0.86f, 0.74f}, C3{1, 1, 1}, smooth(0.0f, 0.4f, v));  // cervical third
   if (t.i <= 1) {
     // Incisal translucency and the soft highlight of a convex incisor.
@@ -681,7 +681,8 @@ C3 inner_color(const Subject& S, const Pose& P, const Col& c, float x, float y, 
     const float g = cov(y - L.margin) * cov(L.end);
     if (a > 0 || g > 0) {
       const float v = clamp01((y - L.edge) / 8.0f);
-      C3 t = L.base * (0.80f + 0.20f * std::sqrt(std::sin(kPi * L.tl))) * (0.9f - 0.1f * v) * interproximal(S, L);
+      C3 t = L.base * (0.80f + 0.20f * std::sqrt(std::sin(std::numbers::pi_v<float> * L.tl))) * (0.9f - 0.1f * v) *
+             interproximal(S, L);
       t = t * (0.975f + 0.05f * T.enamel.at(x, y));
       // In the shadow of the upper teeth.
       t = t * (0.93f * (1.0f - 0.4f * fall(std::max(0.0f, y - P.yU) / 2.5f)));
@@ -823,7 +824,7 @@ void render_mouth_image(uint64_t seed, int n, int subjects, int index, uint8_t* 
   const Subject S = make_subject(seed, slot.subject, subjects);
   // Openness over the utterance: nearly closed, up to the peak, back down.
   const float t = (float(slot.frame) + 0.5f) / float(slot.frames);
-  const float o = 0.06f + 0.94f * std::pow(std::sin(kPi * t), 1.4f);
+  const float o = 0.06f + 0.94f * std::pow(std::sin(std::numbers::pi_v<float> * t), 1.4f);
   Rng r(seed_for(seed, 0xf4a3e, uint64_t(index)));
   const Pose P = make_pose(S, slot.label, o, r);
   const float dx = float(r.uniform(-1.5, 1.5)), dy = float(r.uniform(-1.5, 1.5));

@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 namespace im::synth {
 namespace {
 
-constexpr float kPi = 3.14159265358979f;
 
 struct Camera {
   glm::vec3 pos, right, up, fwd;  // fwd: viewing direction
@@ -30,7 +30,8 @@ Camera frame_camera(const Animation& a, int frame, int w, int h, const RenderOpt
   }
   const float dist = 0.9f * face_h / 0.11f;
   const float half = 1.45f * face_h / std::max(0.05f, o.zoom);
-  const float yaw = o.orbit_yaw_deg * kPi / 180, pitch = o.orbit_pitch_deg * kPi / 180;
+  const float yaw = o.orbit_yaw_deg * std::numbers::pi_v<float> / 180,
+              pitch = o.orbit_pitch_deg * std::numbers::pi_v<float> / 180;
   const glm::vec3 back(std::sin(yaw) * std::cos(pitch), std::sin(pitch), std::cos(yaw) * std::cos(pitch));
   Camera c;
   c.pos = centre + back * dist;

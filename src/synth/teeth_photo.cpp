@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <stdexcept>
 
 #include "synth/rng.h"
@@ -16,7 +17,6 @@
 namespace im::synth {
 namespace {
 
-constexpr float kPi = 3.14159265358979f;
 
 float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
 float smooth(float e0, float e1, float x) {
@@ -119,7 +119,9 @@ class Face {
     const float xi = brow_X(0, side), xo = brow_X(1, side);
     return (X - xi) / (xo - xi);
   }
-  float brow_y(float b) const { return eye_y - 37.0f - 13.0f * std::sin(kPi * std::pow(clampf(b, 0, 1), 1.6f)) + 5.0f * b; }
+  float brow_y(float b) const {
+    return eye_y - 37.0f - 13.0f * std::sin(std::numbers::pi_v<float> * std::pow(clampf(b, 0, 1), 1.6f)) + 5.0f * b;
+  }
   float brow_th(float b) const { return 15.0f * (1.0f - 0.6f * b); }
 
   // Lips: u = X - mx. The corners are pulled up a little (smile).
@@ -337,7 +339,7 @@ class Face {
       if (Y > y0 && Y < y1) {
         const float t = (Y - y0) / (y1 - y0);
         const float xf = fx + float(side) * (ala + 8.0f + 58.0f * t + 8.0f * t * t);
-        const float env = std::sin(kPi * t);
+        const float env = std::sin(std::numbers::pi_v<float> * t);
         const float d = (X - xf) * float(side);  // > 0 on the cheek side
         dark += env * (0.16f * gauss(d + 2.0f, 4.0f) + 0.07f * gauss(d + 12.0f, 10.0f));
         dark -= env * 0.06f * gauss(d - 12.0f, 9.0f);
@@ -621,7 +623,7 @@ class Face {
     // Jaw 0-16: equal angles on the outline, from just above the widest line
     // on the image's left, around the chin (8), to the right.
     for (int i = 0; i <= 16; ++i) {
-      const float ang = -0.1f + (kPi + 0.2f) * float(i) / 16.0f;
+      const float ang = -0.1f + (std::numbers::pi_v<float> + 0.2f) * float(i) / 16.0f;
       const float sn = std::sin(ang);
       const float Y = i == 8 ? chin_y : (sn < 0 ? jy + ry_top * sn : jy + ry_low * sn);
       const float hw = std::max(0.0f, face_half_width(Y));
