@@ -464,24 +464,26 @@ float Animation::head_yaw_deg(int frame) const {
 
 // --- Loading ------------------------------------------------------------------
 
-Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
-  const std::string file = path.string();
+namespace {
+
+// The file's bytes; checks that it exists, is at most 1 GiB and reads whole.
+std::vector<unsigned char> read_bytes(const fs::path& path, const std::string& file) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError(where(file, "", "no such file"));
   const uintmax_t size = fs::file_size(path, ec);
   if (ec) throw InputError(where(file, "", "cannot read the file"));
   if (size > kMaxFileBytes) throw InputError(where(file, "", "file larger than 1 GiB"));
   std::vector<unsigned char> bytes(size);
-  {
-    std::ifstream in(path, std::ios::binary);
-    if (!in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size)))
-      throw InputError(where(file, "", "cannot read the file"));
-  }
-  bool is_glb = false;
-  const json doc = json_part(bytes, file, is_glb);
-  check_views(doc, file);
+  std::ifstream in(path, std::ios::binary);
+  if (!in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size)))
+    throw InputError(where(file, "", "cannot read the file"));
+  return bytes;
+}
 
-  tinygltf::Model model;
+// tinygltf's model of the bytes, images through the guard; checks the guard's
+// first refusal, then tinygltf's own verdict.
+void parse_model(const std::vector<unsigned char>& bytes, bool is_glb, const fs::path& path, const std::string& file,
+                 tinygltf::Model& model) {
   tinygltf::TinyGLTF loader;
   ImageGuard guard{file, ""};
   loader.SetImageLoader(&load_image_guarded, &guard);
@@ -492,16 +494,47 @@ Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
                                                       unsigned(bytes.size()), base_dir);
   if (!guard.error.empty()) throw InputError(guard.error);
   if (!ok) throw InputError(where(file, "", "corrupt glTF: " + one_line(err.empty() ? "tinygltf failed" : err)));
-  bytes.clear();
-  bytes.shrink_to_fit();
+}
 
-  Animation A;
-  A.source_ = file;
+// The base colour of the mesh's first primitive's material.
+struct BaseColor {
+  glm::vec4 factor{1};
+  int texcoord = 0;
+  Rgba8Image texture;
+};
+
+// The mesh's vertex data, all primitives in order.
+struct MeshData {
+  std::vector<glm::vec3> base;
+  std::vector<std::vector<glm::vec3>> targets;
+  std::vector<glm::vec2> uvs;
+  std::vector<uint32_t> tris;
+  std::vector<glm::uvec4> joints;
+  std::vector<glm::vec4> weights;
+};
+
+// The glTF camera of the first node with a perspective camera (node -1: none).
+struct CameraData {
+  int node = -1;
+  float yfov = 0, znear = 0, aspect = 0, zfar = 0;
+};
+
+// The skin's joint nodes and inverse bind matrices.
+struct SkinData {
+  std::vector<int> joints;
+  std::vector<glm::mat4> ibm;
+};
+
+// The loading steps after parsing, each reading the model (and the raw JSON
+// `doc` where tinygltf loses types) and failing with the glTF field at fault.
+struct Loader {
+  const tinygltf::Model& model;
+  const json& doc;
+  const std::string& file;
   Reader rd{model, file};
-  if (model.meshes.empty()) rd.fail("meshes", "no mesh (expected a face mesh)");
 
-  // Vertex counts of a mesh (all primitives), for the landmark range checks.
-  auto vertices_of = [&](int mi) -> size_t {
+  // Vertex count of mesh `mi` (all primitives); checks each has a POSITION accessor in range.
+  size_t vertices_of(int mi) const {
     size_t n = 0;
     const tinygltf::Mesh& mesh = model.meshes[mi];
     for (size_t p = 0; p < mesh.primitives.size(); ++p) {
@@ -513,212 +546,261 @@ Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
     }
     if (mesh.primitives.empty()) rd.fail("meshes[" + std::to_string(mi) + "].primitives", "expected at least one primitive");
     return n;
-  };
+  }
 
-  // Landmarks: the sidecar, else the extras of a mesh or a node.
-  if (!landmarks_json.empty()) {
+  // Landmarks from the sidecar JSON; checks it exists and parses, then parse_landmarks' checks.
+  LandmarkIndices sidecar_landmarks(const fs::path& landmarks_json) const {
+    std::error_code ec;
     const std::string lf = landmarks_json.string();
     if (!fs::is_regular_file(landmarks_json, ec)) throw InputError(where(lf, "", "no such file"));
     std::ifstream in(landmarks_json);
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     const json j = json::parse(text, nullptr, false);
     if (j.is_discarded()) throw InputError(where(lf, "", "not valid JSON"));
-    A.lm_ = parse_landmarks(j, lf, "", model.meshes.size(), vertices_of);
-  } else {
-    bool found = false;
+    return parse_landmarks(j, lf, "", model.meshes.size(), [&](int mi) { return vertices_of(mi); });
+  }
+
+  // Landmarks from the extras of the first mesh, else node, that has them; fails when none has.
+  LandmarkIndices extras_landmarks() const {
     for (const char* kind : {"meshes", "nodes"}) {
-      if (found || !doc.contains(kind) || !doc[kind].is_array()) continue;
-      for (size_t i = 0; i < doc[kind].size() && !found; ++i) {
+      if (!doc.contains(kind) || !doc[kind].is_array()) continue;
+      for (size_t i = 0; i < doc[kind].size(); ++i) {
         const json& o = doc[kind][i];
         if (o.is_object() && o.contains("extras") && o["extras"].is_object() && o["extras"].contains("innermouth_landmarks")) {
           const std::string prefix = std::string(kind) + "[" + std::to_string(i) + "].extras.innermouth_landmarks.";
-          A.lm_ = parse_landmarks(o["extras"]["innermouth_landmarks"], file, prefix, model.meshes.size(), vertices_of);
-          found = true;
+          return parse_landmarks(o["extras"]["innermouth_landmarks"], file, prefix, model.meshes.size(),
+                                 [&](int mi) { return vertices_of(mi); });
         }
       }
     }
-    if (!found)
-      throw InputError(where(file, "extras.innermouth_landmarks",
-                             "no landmarks (expected a sidecar landmarks JSON or innermouth_landmarks in the extras of a mesh or node)"));
+    throw InputError(where(file, "extras.innermouth_landmarks",
+                           "no landmarks (expected a sidecar landmarks JSON or innermouth_landmarks in the extras of a mesh or node)"));
   }
 
-  // The mesh: every primitive a triangle list; morph targets and skin data.
-  const int mi = A.lm_.mesh;
-  const tinygltf::Mesh& mesh = model.meshes[mi];
-  const std::string mf = "meshes[" + std::to_string(mi) + "]";
-  size_t ntargets = mesh.primitives[0].targets.size();
-  A.targets_.assign(ntargets, {});
-  int texcoord = 0;
-  {
+  // Factor, UV set and texture of the first primitive's material; checks the
+  // texture index and that its image decoded to RGBA8.
+  BaseColor base_color(const tinygltf::Mesh& mesh) const {
+    BaseColor bc;
     const int mat = mesh.primitives[0].material;
-    if (mat >= 0 && size_t(mat) < model.materials.size()) {
-      const auto& pbr = model.materials[mat].pbrMetallicRoughness;
-      if (pbr.baseColorFactor.size() == 4)
-        A.base_color_factor_ = glm::vec4(pbr.baseColorFactor[0], pbr.baseColorFactor[1], pbr.baseColorFactor[2], pbr.baseColorFactor[3]);
-      texcoord = std::max(0, pbr.baseColorTexture.texCoord);
-      const int ti = pbr.baseColorTexture.index;
-      if (ti >= 0) {
-        if (size_t(ti) >= model.textures.size()) rd.fail("materials[" + std::to_string(mat) + "].pbrMetallicRoughness.baseColorTexture", "texture index out of range");
-        const int si = model.textures[ti].source;
-        if (si >= 0 && size_t(si) < model.images.size()) {
-          const tinygltf::Image& im = model.images[si];
-          if (im.component == 4 && im.bits == 8 && im.width > 0 && im.height > 0 &&
-              im.image.size() == size_t(im.width) * im.height * 4) {
-            A.texture_ = Rgba8Image(im.width, im.height);
-            std::memcpy(A.texture_.px.data(), im.image.data(), im.image.size());
-          } else {
-            rd.fail("images[" + std::to_string(si) + "]", "image could not be loaded (expected an embedded or reachable PNG/JPEG)");
-          }
-        }
-      }
+    if (mat < 0 || size_t(mat) >= model.materials.size()) return bc;
+    const auto& pbr = model.materials[mat].pbrMetallicRoughness;
+    if (pbr.baseColorFactor.size() == 4)
+      bc.factor = glm::vec4(pbr.baseColorFactor[0], pbr.baseColorFactor[1], pbr.baseColorFactor[2], pbr.baseColorFactor[3]);
+    bc.texcoord = std::max(0, pbr.baseColorTexture.texCoord);
+    const int ti = pbr.baseColorTexture.index;
+    if (ti < 0) return bc;
+    if (size_t(ti) >= model.textures.size()) rd.fail("materials[" + std::to_string(mat) + "].pbrMetallicRoughness.baseColorTexture", "texture index out of range");
+    const int si = model.textures[ti].source;
+    if (si < 0 || size_t(si) >= model.images.size()) return bc;
+    const tinygltf::Image& im = model.images[si];
+    if (im.component == 4 && im.bits == 8 && im.width > 0 && im.height > 0 &&
+        im.image.size() == size_t(im.width) * im.height * 4) {
+      bc.texture = Rgba8Image(im.width, im.height);
+      std::memcpy(bc.texture.px.data(), im.image.data(), im.image.size());
+    } else {
+      rd.fail("images[" + std::to_string(si) + "]", "image could not be loaded (expected an embedded or reachable PNG/JPEG)");
     }
+    return bc;
   }
-  // The node that shows the mesh (first in index order).
-  for (size_t n = 0; n < model.nodes.size(); ++n)
-    if (model.nodes[n].mesh == mi) { A.mesh_node_ = int(n); break; }
-  if (A.mesh_node_ < 0) rd.fail(mf, "no node instantiates the landmarks' mesh");
-  const int skin = model.nodes[A.mesh_node_].skin;
-  A.skinned_ = skin >= 0;
-  if (A.skinned_ && size_t(skin) >= model.skins.size()) rd.fail("nodes[" + std::to_string(A.mesh_node_) + "].skin", "skin index out of range");
 
-  for (size_t p = 0; p < mesh.primitives.size(); ++p) {
-    const tinygltf::Primitive& pr = mesh.primitives[p];
-    const std::string pf = mf + ".primitives[" + std::to_string(p) + "]";
+  // The first node (index order) that shows mesh `mi`; fails when none does.
+  int mesh_node(int mi, const std::string& mf) const {
+    for (size_t n = 0; n < model.nodes.size(); ++n)
+      if (model.nodes[n].mesh == mi) return int(n);
+    rd.fail(mf, "no node instantiates the landmarks' mesh");
+  }
+
+  // The mesh node's skin index (-1: unskinned); checks it is in range.
+  int skin_of(int node) const {
+    const int skin = model.nodes[node].skin;
+    if (skin >= 0 && size_t(skin) >= model.skins.size()) rd.fail("nodes[" + std::to_string(node) + "].skin", "skin index out of range");
+    return skin;
+  }
+
+  // Appends one primitive's positions, UVs, triangles, morph targets and skin
+  // attributes; checks the mode is TRIANGLES, then each part's own checks.
+  void add_primitive(const tinygltf::Primitive& pr, const std::string& pf, int texcoord, int skin, MeshData& md) const {
     if (pr.mode != TINYGLTF_MODE_TRIANGLES && pr.mode != -1) rd.fail(pf + ".mode", "expected 4 (TRIANGLES)");
-    const uint32_t first = uint32_t(A.base_.size());
+    const uint32_t first = uint32_t(md.base.size());
     const std::vector<glm::vec3> pos = rd.vec3s(pr.attributes.at("POSITION"), pf + ".attributes.POSITION");
-    A.base_.insert(A.base_.end(), pos.begin(), pos.end());
+    md.base.insert(md.base.end(), pos.begin(), pos.end());
     const size_t n = pos.size();
-    // UVs of the base colour texture.
+    add_uvs(pr, pf, texcoord, n, md);
+    add_triangles(pr, pf, first, n, md);
+    add_targets(pr, pf, n, md);
+    if (skin >= 0) add_skin_attributes(pr, pf, model.skins[skin].joints.size(), n, md);
+  }
+
+  // UVs of the base colour texture (zeros without them); checks a VEC2 per vertex.
+  void add_uvs(const tinygltf::Primitive& pr, const std::string& pf, int texcoord, size_t n, MeshData& md) const {
     const auto uvit = pr.attributes.find("TEXCOORD_" + std::to_string(texcoord));
     if (uvit != pr.attributes.end()) {
       const std::vector<double> uv = rd.values(uvit->second, pf + ".attributes.TEXCOORD_" + std::to_string(texcoord), 2, "a VEC2 accessor");
       if (uv.size() != 2 * n) rd.fail(pf + ".attributes.TEXCOORD_" + std::to_string(texcoord), "count differs from POSITION");
-      for (size_t i = 0; i < n; ++i) A.uvs_.push_back(glm::vec2(uv[2 * i], uv[2 * i + 1]));
+      for (size_t i = 0; i < n; ++i) md.uvs.push_back(glm::vec2(uv[2 * i], uv[2 * i + 1]));
     } else {
-      A.uvs_.resize(A.base_.size(), glm::vec2(0));
+      md.uvs.resize(md.base.size(), glm::vec2(0));
     }
-    // Triangles.
+  }
+
+  // Triangles, indexed or not; checks whole triangles and indices within the primitive.
+  void add_triangles(const tinygltf::Primitive& pr, const std::string& pf, uint32_t first, size_t n, MeshData& md) const {
     if (pr.indices >= 0) {
       const std::vector<double> ix = rd.values(pr.indices, pf + ".indices", 1, "a SCALAR accessor");
       if (ix.size() % 3) rd.fail(pf + ".indices", "count not a multiple of 3");
       for (double d : ix) {
         if (d < 0 || d >= double(n)) rd.fail(pf + ".indices", "vertex index out of range");
-        A.tris_.push_back(first + uint32_t(d));
+        md.tris.push_back(first + uint32_t(d));
       }
     } else {
       if (n % 3) rd.fail(pf, "non-indexed vertex count not a multiple of 3");
-      for (size_t i = 0; i < n; ++i) A.tris_.push_back(first + uint32_t(i));
+      for (size_t i = 0; i < n; ++i) md.tris.push_back(first + uint32_t(i));
     }
-    // Morph targets (POSITION only; a target without it displaces nothing).
+  }
+
+  // Morph targets (POSITION only; a target without it displaces nothing);
+  // checks the target count matches the first primitive's and each count the POSITION's.
+  void add_targets(const tinygltf::Primitive& pr, const std::string& pf, size_t n, MeshData& md) const {
+    const size_t ntargets = md.targets.size();
     if (pr.targets.size() != ntargets) rd.fail(pf + ".targets", "every primitive must have the same number of targets");
     for (size_t t = 0; t < ntargets; ++t) {
       const auto it = pr.targets[t].find("POSITION");
       if (it == pr.targets[t].end()) {
-        A.targets_[t].resize(A.base_.size(), glm::vec3(0));
+        md.targets[t].resize(md.base.size(), glm::vec3(0));
         continue;
       }
       const std::vector<glm::vec3> d = rd.vec3s(it->second, pf + ".targets[" + std::to_string(t) + "].POSITION");
       if (d.size() != n) rd.fail(pf + ".targets[" + std::to_string(t) + "].POSITION", "count differs from POSITION");
-      A.targets_[t].insert(A.targets_[t].end(), d.begin(), d.end());
+      md.targets[t].insert(md.targets[t].end(), d.begin(), d.end());
     }
-    // Skin attributes.
-    if (A.skinned_) {
-      const auto ji = pr.attributes.find("JOINTS_0"), wi = pr.attributes.find("WEIGHTS_0");
-      if (ji == pr.attributes.end() || wi == pr.attributes.end())
-        rd.fail(pf + ".attributes", "skinned mesh without JOINTS_0 and WEIGHTS_0");
-      const std::vector<double> j = rd.values(ji->second, pf + ".attributes.JOINTS_0", 4, "a VEC4 accessor");
-      const std::vector<double> w = rd.values(wi->second, pf + ".attributes.WEIGHTS_0", 4, "a VEC4 accessor");
-      if (j.size() != 4 * n || w.size() != 4 * n) rd.fail(pf + ".attributes", "JOINTS_0/WEIGHTS_0 count differs from POSITION");
-      const size_t nj = model.skins[skin].joints.size();
-      for (size_t i = 0; i < n; ++i) {
-        glm::uvec4 jj;
-        glm::vec4 ww;
-        for (int c = 0; c < 4; ++c) {
-          ww[c] = float(w[4 * i + c]);
-          jj[c] = uint32_t(j[4 * i + c]);
-          if (ww[c] != 0 && jj[c] >= nj) rd.fail(pf + ".attributes.JOINTS_0", "joint index out of range of the skin");
-          if (ww[c] == 0) jj[c] = 0;
-        }
-        // glTF: weights are not negative and sum to one (the validator's
-        // tolerance: 2e-3 for float weights). Otherwise skinning would grow or
-        // shrink the mesh silently.
-        const float sum = ww[0] + ww[1] + ww[2] + ww[3];
-        if (ww[0] < 0 || ww[1] < 0 || ww[2] < 0 || ww[3] < 0 || std::fabs(sum - 1.0f) > 2e-3f)
-          rd.fail(pf + ".attributes.WEIGHTS_0",
-                  "vertex " + std::to_string(i) + ": weights must be non-negative and sum to 1 (sum " +
-                      std::to_string(sum) + ")");
-        A.joints_.push_back(jj);
-        A.weights_.push_back(ww);
-      }
-    }
-  }
-  if (A.tris_.empty()) rd.fail(mf, "no triangles");
-  // Target names, if the exporter wrote them.
-  if (doc.contains("meshes") && doc["meshes"].is_array() && doc["meshes"].size() > size_t(mi)) {
-    const json& jm = doc["meshes"][mi];
-    if (jm.contains("extras") && jm["extras"].is_object() && jm["extras"].contains("targetNames") &&
-        jm["extras"]["targetNames"].is_array())
-      for (const json& n : jm["extras"]["targetNames"]) A.target_names_.push_back(n.is_string() ? n.get<std::string>() : "");
   }
 
-  // Nodes: rest TRS or matrix, parents, default weights.
-  A.nodes_.resize(model.nodes.size());
-  for (size_t n = 0; n < model.nodes.size(); ++n) {
-    const tinygltf::Node& src = model.nodes[n];
-    Animation::Node& nd = A.nodes_[n];
-    const std::string nf = "nodes[" + std::to_string(n) + "]";
-    auto finite = [&](const std::vector<double>& v, const char* key) {
-      for (double x : v)
-        if (!std::isfinite(x)) rd.fail(nf + "." + key, "non-finite value");
-    };
-    finite(src.translation, "translation");
-    finite(src.rotation, "rotation");
-    finite(src.scale, "scale");
-    finite(src.matrix, "matrix");
-    finite(src.weights, "weights");
-    if (src.translation.size() == 3) nd.t = glm::vec3(src.translation[0], src.translation[1], src.translation[2]);
-    if (src.rotation.size() == 4) nd.r = glm::vec4(src.rotation[0], src.rotation[1], src.rotation[2], src.rotation[3]);
-    if (src.scale.size() == 3) nd.s = glm::vec3(src.scale[0], src.scale[1], src.scale[2]);
-    if (src.matrix.size() == 16) {
-      nd.has_matrix = true;
-      for (int k = 0; k < 16; ++k) glm::value_ptr(nd.matrix)[k] = float(src.matrix[k]);
+  // JOINTS_0 / WEIGHTS_0; checks both exist with a VEC4 per vertex, joints
+  // within the skin's `nj` and weights that are not negative and sum to one.
+  void add_skin_attributes(const tinygltf::Primitive& pr, const std::string& pf, size_t nj, size_t n, MeshData& md) const {
+    const auto ji = pr.attributes.find("JOINTS_0"), wi = pr.attributes.find("WEIGHTS_0");
+    if (ji == pr.attributes.end() || wi == pr.attributes.end())
+      rd.fail(pf + ".attributes", "skinned mesh without JOINTS_0 and WEIGHTS_0");
+    const std::vector<double> j = rd.values(ji->second, pf + ".attributes.JOINTS_0", 4, "a VEC4 accessor");
+    const std::vector<double> w = rd.values(wi->second, pf + ".attributes.WEIGHTS_0", 4, "a VEC4 accessor");
+    if (j.size() != 4 * n || w.size() != 4 * n) rd.fail(pf + ".attributes", "JOINTS_0/WEIGHTS_0 count differs from POSITION");
+    for (size_t i = 0; i < n; ++i) {
+      glm::uvec4 jj;
+      glm::vec4 ww;
+      for (int c = 0; c < 4; ++c) {
+        ww[c] = float(w[4 * i + c]);
+        jj[c] = uint32_t(j[4 * i + c]);
+        if (ww[c] != 0 && jj[c] >= nj) rd.fail(pf + ".attributes.JOINTS_0", "joint index out of range of the skin");
+        if (ww[c] == 0) jj[c] = 0;
+      }
+      // glTF: weights are not negative and sum to one (the validator's
+      // tolerance: 2e-3 for float weights). Otherwise skinning would grow or
+      // shrink the mesh silently.
+      const float sum = ww[0] + ww[1] + ww[2] + ww[3];
+      if (ww[0] < 0 || ww[1] < 0 || ww[2] < 0 || ww[3] < 0 || std::fabs(sum - 1.0f) > 2e-3f)
+        rd.fail(pf + ".attributes.WEIGHTS_0",
+                "vertex " + std::to_string(i) + ": weights must be non-negative and sum to 1 (sum " +
+                    std::to_string(sum) + ")");
+      md.joints.push_back(jj);
+      md.weights.push_back(ww);
     }
-    for (double x : src.weights) nd.weights.push_back(float(x));
-    for (int c : src.children) {
-      if (c < 0 || size_t(c) >= model.nodes.size()) rd.fail(nf + ".children", "node index out of range");
-      if (A.nodes_[c].parent >= 0 || size_t(c) == n) rd.fail(nf + ".children", "node " + std::to_string(c) + " has two parents");
-      A.nodes_[c].parent = int(n);
+  }
+
+  // All primitives of mesh `mi`; checks each, then that there are triangles.
+  MeshData mesh_data(int mi, const std::string& mf, int texcoord, int skin) const {
+    const tinygltf::Mesh& mesh = model.meshes[mi];
+    MeshData md;
+    md.targets.assign(mesh.primitives[0].targets.size(), {});
+    for (size_t p = 0; p < mesh.primitives.size(); ++p)
+      add_primitive(mesh.primitives[p], mf + ".primitives[" + std::to_string(p) + "]", texcoord, skin, md);
+    if (md.tris.empty()) rd.fail(mf, "no triangles");
+    return md;
+  }
+
+  // Target names from the mesh's extras, if the exporter wrote them (no checks: non-strings become "").
+  std::vector<std::string> target_names(int mi) const {
+    std::vector<std::string> names;
+    if (doc.contains("meshes") && doc["meshes"].is_array() && doc["meshes"].size() > size_t(mi)) {
+      const json& jm = doc["meshes"][mi];
+      if (jm.contains("extras") && jm["extras"].is_object() && jm["extras"].contains("targetNames") &&
+          jm["extras"]["targetNames"].is_array())
+        for (const json& n : jm["extras"]["targetNames"]) names.push_back(n.is_string() ? n.get<std::string>() : "");
+    }
+    return names;
+  }
+
+  // Nodes: rest TRS or matrix, parents, default weights; checks finite values
+  // and children in range with one parent each.
+  std::vector<Animation::Node> nodes() const {
+    std::vector<Animation::Node> nodes(model.nodes.size());
+    for (size_t n = 0; n < model.nodes.size(); ++n) {
+      const tinygltf::Node& src = model.nodes[n];
+      Animation::Node& nd = nodes[n];
+      const std::string nf = "nodes[" + std::to_string(n) + "]";
+      auto finite = [&](const std::vector<double>& v, const char* key) {
+        for (double x : v)
+          if (!std::isfinite(x)) rd.fail(nf + "." + key, "non-finite value");
+      };
+      finite(src.translation, "translation");
+      finite(src.rotation, "rotation");
+      finite(src.scale, "scale");
+      finite(src.matrix, "matrix");
+      finite(src.weights, "weights");
+      if (src.translation.size() == 3) nd.t = glm::vec3(src.translation[0], src.translation[1], src.translation[2]);
+      if (src.rotation.size() == 4) nd.r = glm::vec4(src.rotation[0], src.rotation[1], src.rotation[2], src.rotation[3]);
+      if (src.scale.size() == 3) nd.s = glm::vec3(src.scale[0], src.scale[1], src.scale[2]);
+      if (src.matrix.size() == 16) {
+        nd.has_matrix = true;
+        for (int k = 0; k < 16; ++k) glm::value_ptr(nd.matrix)[k] = float(src.matrix[k]);
+      }
+      for (double x : src.weights) nd.weights.push_back(float(x));
+      for (int c : src.children) {
+        if (c < 0 || size_t(c) >= model.nodes.size()) rd.fail(nf + ".children", "node index out of range");
+        if (nodes[c].parent >= 0 || size_t(c) == n) rd.fail(nf + ".children", "node " + std::to_string(c) + " has two parents");
+        nodes[c].parent = int(n);
+      }
+    }
+    return nodes;
+  }
+
+  // The first node with a perspective camera (glTF camera: looks down its -Z,
+  // +Y up); checks camera indices up to it, yfov in (0, pi), znear > 0, zfar.
+  CameraData camera() const {
+    CameraData cd;
+    for (size_t n = 0; n < model.nodes.size() && cd.node < 0; ++n) {
+      const int c = model.nodes[n].camera;
+      if (c < 0) continue;
+      const std::string cf = "cameras[" + std::to_string(c) + "]";
+      if (size_t(c) >= model.cameras.size()) rd.fail("nodes[" + std::to_string(n) + "].camera", "camera index out of range");
+      const tinygltf::Camera& cam = model.cameras[size_t(c)];
+      if (cam.type != "perspective") continue;
+      const double yfov = cam.perspective.yfov, zn = cam.perspective.znear;
+      if (!std::isfinite(yfov) || yfov <= 0 || yfov >= std::numbers::pi) rd.fail(cf + ".perspective.yfov", "expected an angle in (0, pi) radians");
+      if (!std::isfinite(zn) || zn <= 0) rd.fail(cf + ".perspective.znear", "expected a positive number");
+      cd.node = int(n);
+      cd.yfov = float(yfov);
+      cd.znear = float(zn);
+      cd.aspect = cam.perspective.aspectRatio > 0 ? float(cam.perspective.aspectRatio) : 0.0f;
+      const double zf = cam.perspective.zfar;  // 0: infinite (glTF)
+      if (!std::isfinite(zf) || zf < 0 || (zf > 0 && zf <= zn))
+        rd.fail(cf + ".perspective.zfar", "expected a number greater than znear (or none: infinite)");
+      cd.zfar = float(zf);
+    }
+    return cd;
+  }
+
+  // Checks that following parents from any node ends (no cycles).
+  void check_acyclic(const std::vector<Animation::Node>& nodes) const {
+    for (size_t n = 0; n < nodes.size(); ++n) {
+      size_t steps = 0;
+      for (int p = nodes[n].parent; p >= 0; p = nodes[p].parent)
+        if (++steps > nodes.size()) rd.fail("nodes", "the node hierarchy has a cycle");
     }
   }
-  // The first node with a perspective camera (glTF camera: looks down its -Z, +Y up).
-  for (size_t n = 0; n < model.nodes.size() && A.camera_node_ < 0; ++n) {
-    const int c = model.nodes[n].camera;
-    if (c < 0) continue;
-    const std::string cf = "cameras[" + std::to_string(c) + "]";
-    if (size_t(c) >= model.cameras.size()) rd.fail("nodes[" + std::to_string(n) + "].camera", "camera index out of range");
-    const tinygltf::Camera& cam = model.cameras[size_t(c)];
-    if (cam.type != "perspective") continue;
-    const double yfov = cam.perspective.yfov, zn = cam.perspective.znear;
-    if (!std::isfinite(yfov) || yfov <= 0 || yfov >= std::numbers::pi)
-      rd.fail(cf + ".perspective.yfov", "expected an angle in (0, pi) radians");
-    if (!std::isfinite(zn) || zn <= 0) rd.fail(cf + ".perspective.znear", "expected a positive number");
-    A.camera_node_ = int(n);
-    A.camera_yfov_ = float(yfov);
-    A.camera_znear_ = float(zn);
-    A.camera_aspect_ = cam.perspective.aspectRatio > 0 ? float(cam.perspective.aspectRatio) : 0.0f;
-    const double zf = cam.perspective.zfar;  // 0: infinite (glTF)
-    if (!std::isfinite(zf) || zf < 0 || (zf > 0 && zf <= zn))
-      rd.fail(cf + ".perspective.zfar", "expected a number greater than znear (or none: infinite)");
-    A.camera_zfar_ = float(zf);
-  }
-  for (size_t n = 0; n < A.nodes_.size(); ++n) {  // no cycles
-    size_t steps = 0;
-    for (int p = A.nodes_[n].parent; p >= 0; p = A.nodes_[p].parent)
-      if (++steps > A.nodes_.size()) rd.fail("nodes", "the node hierarchy has a cycle");
-  }
-  {
-    Animation::Node& mn = A.nodes_[A.mesh_node_];
+
+  // The mesh node's default morph weights: its own, else the mesh's (checked
+  // finite), padded or cut to `ntargets`.
+  void default_weights(Animation::Node& mn, const tinygltf::Mesh& mesh, const std::string& mf, size_t ntargets) const {
     if (mn.weights.empty())
       for (double x : mesh.weights) {
         if (!std::isfinite(x)) rd.fail(mf + ".weights", "non-finite value");
@@ -726,41 +808,47 @@ Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
       }
     mn.weights.resize(ntargets, 0.0f);
   }
-  if (A.skinned_) {
+
+  // Joints and inverse bind matrices of skin `skin`; checks at least one
+  // joint, joint nodes in range and a MAT4 per joint.
+  SkinData skin_data(int skin) const {
+    SkinData sd;
     const tinygltf::Skin& sk = model.skins[skin];
     const std::string sf = "skins[" + std::to_string(skin) + "]";
     if (sk.joints.empty()) rd.fail(sf + ".joints", "expected at least one joint");
     for (int j : sk.joints) {
       if (j < 0 || size_t(j) >= model.nodes.size()) rd.fail(sf + ".joints", "node index out of range");
-      A.skin_joints_.push_back(j);
+      sd.joints.push_back(j);
     }
-    A.ibm_.assign(sk.joints.size(), glm::mat4(1.0f));
+    sd.ibm.assign(sk.joints.size(), glm::mat4(1.0f));
     if (sk.inverseBindMatrices >= 0) {
       const std::vector<double> m = rd.values(sk.inverseBindMatrices, sf + ".inverseBindMatrices", 16, "a MAT4 accessor");
       if (m.size() < 16 * sk.joints.size()) rd.fail(sf + ".inverseBindMatrices", "fewer matrices than joints");
       for (size_t k = 0; k < sk.joints.size(); ++k)
-        for (int e = 0; e < 16; ++e) glm::value_ptr(A.ibm_[k])[e] = float(m[16 * k + e]);
+        for (int e = 0; e < 16; ++e) glm::value_ptr(sd.ibm[k])[e] = float(m[16 * k + e]);
     }
+    return sd;
   }
 
-  // The animation: the first one; its channels sampled at 30 fps.
-  if (model.animations.empty()) rd.fail("animations", "no animation (expected the speech animation)");
-  const tinygltf::Animation& an = model.animations[0];
-  double duration = 0;
-  for (size_t c = 0; c < an.channels.size(); ++c) {
+  // Channel `c` of the first animation into `out`; false for one that does
+  // not move the mesh (another path, another mesh's weights). Checks the
+  // target node (in range, no matrix), weights only with morph targets, the
+  // sampler (in range, known interpolation, increasing non-negative times,
+  // the output's count).
+  bool channel(const tinygltf::Animation& an, size_t c, const std::vector<Animation::Node>& nodes, int mesh_node,
+               size_t ntargets, Animation::Channel& out, double& last_time) const {
     const tinygltf::AnimationChannel& ch = an.channels[c];
     const std::string cf = "animations[0].channels[" + std::to_string(c) + "]";
-    Animation::Channel out;
     if (ch.target_path == "translation") out.path = 0, out.comps = 3;
     else if (ch.target_path == "rotation") out.path = 1, out.comps = 4;
     else if (ch.target_path == "scale") out.path = 2, out.comps = 3;
     else if (ch.target_path == "weights") out.path = 3, out.comps = int(ntargets);
-    else continue;  // other paths (extensions) do not move the mesh
+    else return false;  // other paths (extensions) do not move the mesh
     if (ch.target_node < 0 || size_t(ch.target_node) >= model.nodes.size()) rd.fail(cf + ".target.node", "node index out of range");
     out.node = ch.target_node;
-    if (A.nodes_[out.node].has_matrix) rd.fail(cf + ".target.node", "an animated node must not have a matrix");
+    if (nodes[out.node].has_matrix) rd.fail(cf + ".target.node", "an animated node must not have a matrix");
     if (out.path == 3) {
-      if (out.node != A.mesh_node_) continue;  // weights of another mesh
+      if (out.node != mesh_node) return false;  // weights of another mesh
       if (ntargets == 0) rd.fail(cf, "weights animated on a mesh without morph targets");
     }
     if (ch.sampler < 0 || size_t(ch.sampler) >= an.samplers.size()) rd.fail(cf + ".sampler", "sampler index out of range");
@@ -783,11 +871,92 @@ Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
       rd.fail(sf + ".output", "expected " + std::to_string(per_key) + " values per keyframe");
     for (double x : in) out.in.push_back(float(x));
     for (double x : ov) out.out.push_back(float(x));
-    duration = std::max(duration, in.back());
-    A.channels_.push_back(std::move(out));
+    last_time = in.back();
+    return true;
   }
-  if (A.channels_.empty()) rd.fail("animations[0].channels", "no channel moves a node or the mesh's weights");
-  if (duration > 3600) rd.fail("animations[0]", "longer than an hour");
+
+  // The first animation's channels that move the mesh, and its duration
+  // (latest keyframe); checks there is an animation, each channel, at least
+  // one kept and at most an hour.
+  std::vector<Animation::Channel> channels(const std::vector<Animation::Node>& nodes, int mesh_node, size_t ntargets,
+                                           double& duration) const {
+    if (model.animations.empty()) rd.fail("animations", "no animation (expected the speech animation)");
+    const tinygltf::Animation& an = model.animations[0];
+    std::vector<Animation::Channel> out;
+    duration = 0;
+    for (size_t c = 0; c < an.channels.size(); ++c) {
+      Animation::Channel ch;
+      double last_time = 0;
+      if (!channel(an, c, nodes, mesh_node, ntargets, ch, last_time)) continue;
+      duration = std::max(duration, last_time);
+      out.push_back(std::move(ch));
+    }
+    if (out.empty()) rd.fail("animations[0].channels", "no channel moves a node or the mesh's weights");
+    if (duration > 3600) rd.fail("animations[0]", "longer than an hour");
+    return out;
+  }
+};
+
+}  // namespace
+
+Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
+  const std::string file = path.string();
+  json doc;
+  tinygltf::Model model;
+  {
+    const std::vector<unsigned char> bytes = read_bytes(path, file);
+    bool is_glb = false;
+    doc = json_part(bytes, file, is_glb);
+    check_views(doc, file);
+    parse_model(bytes, is_glb, path, file, model);
+  }
+
+  Animation A;
+  A.source_ = file;
+  const Loader ld{model, doc, file};
+  if (model.meshes.empty()) ld.rd.fail("meshes", "no mesh (expected a face mesh)");
+  // Landmarks: the sidecar, else the extras of a mesh or a node.
+  A.lm_ = landmarks_json.empty() ? ld.extras_landmarks() : ld.sidecar_landmarks(landmarks_json);
+
+  // The mesh: every primitive a triangle list; morph targets and skin data.
+  const int mi = A.lm_.mesh;
+  const tinygltf::Mesh& mesh = model.meshes[mi];
+  const std::string mf = "meshes[" + std::to_string(mi) + "]";
+  BaseColor bc = ld.base_color(mesh);
+  A.base_color_factor_ = bc.factor;
+  A.texture_ = std::move(bc.texture);
+  A.mesh_node_ = ld.mesh_node(mi, mf);
+  const int skin = ld.skin_of(A.mesh_node_);
+  A.skinned_ = skin >= 0;
+  MeshData md = ld.mesh_data(mi, mf, bc.texcoord, skin);
+  const size_t ntargets = md.targets.size();
+  A.base_ = std::move(md.base);
+  A.targets_ = std::move(md.targets);
+  A.uvs_ = std::move(md.uvs);
+  A.tris_ = std::move(md.tris);
+  A.joints_ = std::move(md.joints);
+  A.weights_ = std::move(md.weights);
+  A.target_names_ = ld.target_names(mi);
+
+  // Nodes, the camera, the mesh node's default weights, the skin.
+  A.nodes_ = ld.nodes();
+  const CameraData cd = ld.camera();
+  A.camera_node_ = cd.node;
+  A.camera_yfov_ = cd.yfov;
+  A.camera_znear_ = cd.znear;
+  A.camera_aspect_ = cd.aspect;
+  A.camera_zfar_ = cd.zfar;
+  ld.check_acyclic(A.nodes_);
+  ld.default_weights(A.nodes_[A.mesh_node_], mesh, mf, ntargets);
+  if (A.skinned_) {
+    SkinData sd = ld.skin_data(skin);
+    A.skin_joints_ = std::move(sd.joints);
+    A.ibm_ = std::move(sd.ibm);
+  }
+
+  // The animation: the first one; its channels sampled at 30 fps.
+  double duration = 0;
+  A.channels_ = ld.channels(A.nodes_, A.mesh_node_, ntargets, duration);
   A.frames_ = int(std::lround(duration * kAnimationFps)) + 1;
   return A;
 }
