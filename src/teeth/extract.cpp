@@ -195,10 +195,9 @@ void debug_dump(const char* dir, const std::string& tag, const cv::Mat& m) {
   cv::imwrite(std::string(dir) + "/" + tag + ".png", m);
 }
 
-}  // namespace
-
-TeethExtraction extract_teeth(const TeethInput& in, const ExtractOptions& opt) {
-  const std::string name = file_name(in);
+// The photo's size and its 68 landmarks (given, else detected); checks the
+// photo is at least 8x8 and that given landmarks are 68.
+TeethExtraction read_landmarks(const TeethInput& in, const ExtractOptions& opt, const std::string& name) {
   const Rgba8Image& img = in.image;
   if (img.empty() || img.width < 8 || img.height < 8)
     throw InputError(where(name, "teeth", "the photo is empty or too small"));
@@ -213,6 +212,12 @@ TeethExtraction extract_teeth(const TeethInput& in, const ExtractOptions& opt) {
     ex.landmarks = detect_face_landmarks(img, in.image_path, opt.predictor);
     ex.landmarks_detected = true;
   }
+  return ex;
+}
+
+// The eye centres, the eye unit D and the mouth's centre line; checks the
+// eyes are at least 4 px apart.
+void eye_unit(const std::string& name, TeethExtraction& ex) {
   const auto& P = ex.landmarks;
   for (int i = 36; i < 42; ++i) ex.eye_right += P[size_t(i)] / 6.0f;
   for (int i = 42; i < 48; ++i) ex.eye_left += P[size_t(i)] / 6.0f;
@@ -220,8 +225,11 @@ TeethExtraction extract_teeth(const TeethInput& in, const ExtractOptions& opt) {
   const float D = ex.eye_distance_px;
   if (!(D >= 4.0f)) throw InputError(where(name, "landmarks", "the eye centres are less than 4 px apart"));
   ex.centre_x = 0.25f * (P[51].x + P[57].x + P[62].x + P[66].x);
+}
 
-  // ---- the mouth box and the masks --------------------------------------------
+// The mouth box: the lip points plus a margin of 0.05 D, within the photo;
+// checks it is at least 8x8.
+Crop mouth_box(const std::vector<glm::vec2>& P, float D, const Rgba8Image& img, const std::string& name) {
   float lx = 1e30f, ly = 1e30f, hx = -1e30f, hy = -1e30f;
   for (int i = 48; i < 68; ++i) {
     lx = std::min(lx, P[size_t(i)].x), hx = std::max(hx, P[size_t(i)].x);
@@ -236,103 +244,158 @@ TeethExtraction extract_teeth(const TeethInput& in, const ExtractOptions& opt) {
   c.w = ex1 - c.ox;
   c.h = ey1 - c.oy;
   if (c.w < 8 || c.h < 8) throw InputError(where(name, "teeth", "the mouth is too small in the photo"));
-  const char* dbg = std::getenv("IM_TEETH_DEBUG");
+  return c;
+}
 
-  cv::Mat bgr(c.h, c.w, CV_8UC3);
-  for (int y = 0; y < c.h; ++y)
-    for (int x = 0; x < c.w; ++x) {
-      const uint8_t* p = img.at(c.ox + x, c.oy + y);
-      bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(p[2], p[1], p[0]);
-    }
-  const cv::Mat outer = poly_mask(P, 48, 59, c.ox, c.oy, c.w, c.h);
-  const cv::Mat inner = poly_mask(P, 60, 67, c.ox, c.oy, c.w, c.h);
-  const int rd = std::max(2, int(std::lround(0.025f * D)));
-  cv::Mat search, lips, tmp;
-  cv::dilate(inner, search, disk(rd));
-  cv::bitwise_and(search, outer, search);
-  cv::dilate(inner, tmp, disk(rd + 2));
-  cv::erode(outer, lips, disk(2));
-  cv::bitwise_and(lips, ~tmp, lips);
+// The classification's thresholds in Lab (see the top of the file).
+struct Thresholds {
+  float L_lip, a_lip, a10, a_thr, L_dark, L_bright, L_thr;
+};
 
-  // ---- mean shift and classification ------------------------------------------
-  const int sp = std::max(3, int(std::lround(0.02f * D)));
-  const double sr = 18.0;
-  cv::Mat filt, lab, lab_raw;
-  cv::pyrMeanShiftFiltering(bgr, filt, sp, sr, 1);
-  cv::cvtColor(filt, lab, cv::COLOR_BGR2Lab);
-  cv::cvtColor(bgr, lab_raw, cv::COLOR_BGR2Lab);
-  std::vector<cv::Mat> ch, ch_raw;
-  cv::split(lab, ch);
-  cv::split(lab_raw, ch_raw);
-  const cv::Mat& Lf = ch[0];
-  const cv::Mat& af = ch[1];
-  const cv::Mat& Lr = ch_raw[0];
-
-  std::vector<float> lipL, lipA, inA, inL;
-  for (int y = 0; y < c.h; ++y)
-    for (int x = 0; x < c.w; ++x) {
-      if (lips.at<uint8_t>(y, x)) lipL.push_back(Lf.at<uint8_t>(y, x)), lipA.push_back(af.at<uint8_t>(y, x));
-      if (search.at<uint8_t>(y, x)) inA.push_back(af.at<uint8_t>(y, x)), inL.push_back(Lf.at<uint8_t>(y, x));
-    }
-  if (inA.size() < 16) throw InputError(where(name, "teeth", "no teeth found between the lips (the mouth is closed)"));
-  const float L_lip = lipL.empty() ? 128.0f : quantile(lipL, 0.5f);
-  const float a_lip = lipA.empty() ? 150.0f : quantile(lipA, 0.5f);
-  const float a10 = quantile(inA, 0.10f);
-  const float a_thr = a_lip - std::max(6.0f, 0.4f * (a_lip - a10));
-  std::vector<float> candL;
-  for (int y = 0; y < c.h; ++y)
-    for (int x = 0; x < c.w; ++x)
-      if (search.at<uint8_t>(y, x) && float(af.at<uint8_t>(y, x)) <= a_thr) candL.push_back(Lf.at<uint8_t>(y, x));
-  const float L_dark = quantile(inL, 0.10f), L_bright = quantile(candL, 0.95f);
-  const float L_thr = std::max(L_lip + 4.0f, 0.5f * (L_dark + L_bright));
-  cv::Mat teeth = cv::Mat::zeros(c.h, c.w, CV_8U);
-  for (int y = 0; y < c.h; ++y)
-    for (int x = 0; x < c.w; ++x)
-      if (search.at<uint8_t>(y, x) && float(af.at<uint8_t>(y, x)) <= a_thr && float(Lf.at<uint8_t>(y, x)) >= L_thr)
-        teeth.at<uint8_t>(y, x) = 255;
-  cv::morphologyEx(teeth, teeth, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
-  const int min_area = std::max(6, int(std::lround(0.03f * D * 0.03f * D)));
-  teeth = keep_components(teeth, min_area);
-  if (dbg) {
-    std::fprintf(stderr, "teeth debug: D=%.1f sp=%d L_lip=%.0f a_lip=%.0f a10=%.0f a_thr=%.0f L_dark=%.0f L_bright=%.0f L_thr=%.0f\n",
-                 D, sp, L_lip, a_lip, a10, a_thr, L_dark, L_bright, L_thr);
-    debug_dump(dbg, "crop", bgr);
-    debug_dump(dbg, "filtered", filt);
-    debug_dump(dbg, "search", search);
-    debug_dump(dbg, "lips", lips);
-    debug_dump(dbg, "teeth", teeth);
-  }
-  const int total = cv::countNonZero(teeth);
-  const int min_teeth = std::max(20, int(std::lround(0.08f * D * 0.04f * D)));
-  if (total < min_teeth)
-    throw InputError(where(name, "teeth",
-                           "no teeth found between the lips (" + std::to_string(total) +
-                               " tooth-coloured pixels inside the inner lip contour, at least " +
-                               std::to_string(min_teeth) + " needed; the photo must show the teeth with the lips parted" +
-                               (D < 60.0f ? "; the face is small here (eye distance " + std::to_string(int(std::lround(D))) +
-                                                " px): a closer photo, about 150 px or more between the eyes, works best"
-                                          : std::string()) +
-                               ")"));
-
-  // ---- the split between the rows ---------------------------------------------
-  const float xc_crop = ex.centre_x - float(c.ox);  // continuous crop x of the centre line
+// The candidates for the split: per tooth column its lower tooth edge (bx,
+// by) and, where found, the centre of the gap between the rows (gx, gy).
+struct SplitCandidates {
   std::vector<float> gx, gy, bx, by;
   int tooth_cols = 0;
-  const int min_run = 2;
-  for (int x = 0; x < c.w; ++x) {
-    int first = -1, last = -1;
+};
+
+// The steps after the mouth box, sharing the photo, the eye unit D, the box
+// and the debug folder (IM_TEETH_DEBUG, null: none).
+struct Extractor {
+  const Rgba8Image& img;
+  const std::string& name;
+  const float D;
+  const Crop c;
+  const char* dbg;
+  const float xc_crop;  // continuous crop x of the centre line
+  cv::Mat Lr;           // unfiltered L* of the crop (set by filter)
+  int min_area = 0;     // smallest tooth component kept (set by tooth_mask)
+
+  // The crop as BGR (no checks).
+  cv::Mat crop_bgr() const {
+    cv::Mat bgr(c.h, c.w, CV_8UC3);
     for (int y = 0; y < c.h; ++y)
-      if (teeth.at<uint8_t>(y, x)) {
-        if (first < 0) first = y;
-        last = y;
+      for (int x = 0; x < c.w; ++x) {
+        const uint8_t* p = img.at(c.ox + x, c.oy + y);
+        bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(p[2], p[1], p[0]);
       }
-    if (first < 0) continue;
-    ++tooth_cols;
-    bx.push_back(float(x) + 0.5f);
-    by.push_back(float(last + 1));
-    // Longest non-tooth run strictly inside [first, last], with >= min_run
-    // tooth pixels on each side.
-    int best_len = 0, best_a = -1;
+    return bgr;
+  }
+
+  // The search mask (inner lip dilated by 0.025 D within the outer lip) and
+  // the lips' ring (no checks).
+  void masks(const std::vector<glm::vec2>& P, cv::Mat& search, cv::Mat& lips) const {
+    const cv::Mat outer = poly_mask(P, 48, 59, c.ox, c.oy, c.w, c.h);
+    const cv::Mat inner = poly_mask(P, 60, 67, c.ox, c.oy, c.w, c.h);
+    const int rd = std::max(2, int(std::lround(0.025f * D)));
+    cv::Mat tmp;
+    cv::dilate(inner, search, disk(rd));
+    cv::bitwise_and(search, outer, search);
+    cv::dilate(inner, tmp, disk(rd + 2));
+    cv::erode(outer, lips, disk(2));
+    cv::bitwise_and(lips, ~tmp, lips);
+  }
+
+  // Mean shift of the crop; its filtered L* and a* and the unfiltered L*
+  // (into Lr) (no checks).
+  int filter(const cv::Mat& bgr, cv::Mat& filt, cv::Mat& Lf, cv::Mat& af) {
+    const int sp = std::max(3, int(std::lround(0.02f * D)));
+    const double sr = 18.0;
+    cv::Mat lab, lab_raw;
+    cv::pyrMeanShiftFiltering(bgr, filt, sp, sr, 1);
+    cv::cvtColor(filt, lab, cv::COLOR_BGR2Lab);
+    cv::cvtColor(bgr, lab_raw, cv::COLOR_BGR2Lab);
+    std::vector<cv::Mat> ch, ch_raw;
+    cv::split(lab, ch);
+    cv::split(lab_raw, ch_raw);
+    Lf = ch[0];
+    af = ch[1];
+    Lr = ch_raw[0];
+    return sp;
+  }
+
+  // The a* and L* thresholds from the lips and the opening; checks the
+  // opening has at least 16 pixels (the mouth is not closed).
+  Thresholds thresholds(const cv::Mat& search, const cv::Mat& lips, const cv::Mat& Lf, const cv::Mat& af) const {
+    std::vector<float> lipL, lipA, inA, inL;
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x) {
+        if (lips.at<uint8_t>(y, x)) lipL.push_back(Lf.at<uint8_t>(y, x)), lipA.push_back(af.at<uint8_t>(y, x));
+        if (search.at<uint8_t>(y, x)) inA.push_back(af.at<uint8_t>(y, x)), inL.push_back(Lf.at<uint8_t>(y, x));
+      }
+    if (inA.size() < 16) throw InputError(where(name, "teeth", "no teeth found between the lips (the mouth is closed)"));
+    Thresholds t;
+    t.L_lip = lipL.empty() ? 128.0f : quantile(lipL, 0.5f);
+    t.a_lip = lipA.empty() ? 150.0f : quantile(lipA, 0.5f);
+    t.a10 = quantile(inA, 0.10f);
+    t.a_thr = t.a_lip - std::max(6.0f, 0.4f * (t.a_lip - t.a10));
+    std::vector<float> candL;
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x)
+        if (search.at<uint8_t>(y, x) && float(af.at<uint8_t>(y, x)) <= t.a_thr) candL.push_back(Lf.at<uint8_t>(y, x));
+    t.L_dark = quantile(inL, 0.10f), t.L_bright = quantile(candL, 0.95f);
+    t.L_thr = std::max(t.L_lip + 4.0f, 0.5f * (t.L_dark + t.L_bright));
+    return t;
+  }
+
+  // The tooth mask: searched pixels past both thresholds, opened 3x3, specks
+  // under (0.03 D)^2 removed (into min_area) (no checks).
+  cv::Mat tooth_mask(const cv::Mat& search, const cv::Mat& Lf, const cv::Mat& af, const Thresholds& t) {
+    cv::Mat teeth = cv::Mat::zeros(c.h, c.w, CV_8U);
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x)
+        if (search.at<uint8_t>(y, x) && float(af.at<uint8_t>(y, x)) <= t.a_thr && float(Lf.at<uint8_t>(y, x)) >= t.L_thr)
+          teeth.at<uint8_t>(y, x) = 255;
+    cv::morphologyEx(teeth, teeth, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+    min_area = std::max(6, int(std::lround(0.03f * D * 0.03f * D)));
+    return keep_components(teeth, min_area);
+  }
+
+  // Checks the mask holds enough tooth pixels for a row (hints at a closer
+  // photo when the face is small).
+  void check_enough_teeth(const cv::Mat& teeth) const {
+    const int total = cv::countNonZero(teeth);
+    const int min_teeth = std::max(20, int(std::lround(0.08f * D * 0.04f * D)));
+    if (total < min_teeth)
+      throw InputError(where(name, "teeth",
+                             "no teeth found between the lips (" + std::to_string(total) +
+                                 " tooth-coloured pixels inside the inner lip contour, at least " +
+                                 std::to_string(min_teeth) + " needed; the photo must show the teeth with the lips parted" +
+                                 (D < 60.0f ? "; the face is small here (eye distance " + std::to_string(int(std::lround(D))) +
+                                                  " px): a closer photo, about 150 px or more between the eyes, works best"
+                                            : std::string()) +
+                                 ")"));
+  }
+
+  // Mean shift and classification: the tooth mask of the crop; checks the
+  // mouth is open and shows enough tooth pixels.
+  cv::Mat classify(const std::vector<glm::vec2>& P) {
+    const cv::Mat bgr = crop_bgr();
+    cv::Mat search, lips, filt, Lf, af;
+    masks(P, search, lips);
+    const int sp = filter(bgr, filt, Lf, af);
+    const Thresholds t = thresholds(search, lips, Lf, af);
+    const cv::Mat teeth = tooth_mask(search, Lf, af, t);
+    if (dbg) {
+      std::fprintf(stderr, "teeth debug: D=%.1f sp=%d L_lip=%.0f a_lip=%.0f a10=%.0f a_thr=%.0f L_dark=%.0f L_bright=%.0f L_thr=%.0f\n",
+                   D, sp, t.L_lip, t.a_lip, t.a10, t.a_thr, t.L_dark, t.L_bright, t.L_thr);
+      debug_dump(dbg, "crop", bgr);
+      debug_dump(dbg, "filtered", filt);
+      debug_dump(dbg, "search", search);
+      debug_dump(dbg, "lips", lips);
+      debug_dump(dbg, "teeth", teeth);
+    }
+    check_enough_teeth(teeth);
+    return teeth;
+  }
+
+  // Column x's gap between the rows: the start of its longest non-tooth run
+  // inside [first, last] with at least 2 tooth pixels on each side, or -1
+  // (its length into best_len) (no checks).
+  int gap_in_column(const cv::Mat& teeth, int x, int first, int last, int& best_len) const {
+    const int min_run = 2;
+    int best_a = -1;
+    best_len = 0;
     int y = first;
     while (y <= last) {
       if (teeth.at<uint8_t>(y, x)) { ++y; continue; }
@@ -344,15 +407,13 @@ TeethExtraction extract_teeth(const TeethInput& in, const ExtractOptions& opt) {
       for (int k = y; k < c.h && teeth.at<uint8_t>(k, x); ++k) ++below;
       if (above >= min_run && below >= min_run && len > best_len) best_len = len, best_a = a;
     }
-    if (best_a >= 0) {
-      gx.push_back(float(x) + 0.5f);
-      gy.push_back(float(best_a) + 0.5f * float(best_len));
-      continue;
-    }
-    // No gap in the mask: the rows may touch (a thin lower row right below
-    // the upper edge). The deepest valley of the unfiltered L* (3 columns
-    // averaged) inside the column's teeth, at least 15 levels below the
-    // brightest tooth pixels on both sides, with >= 2 px of teeth below it.
+    return best_a;
+  }
+
+  // Column x's touching rows: the deepest valley of the unfiltered L* (3
+  // columns averaged) inside [first + 2, last - 2], at least 15 levels below
+  // the brightest tooth pixels on both sides, or -1 (no checks).
+  int valley_in_column(int x, int first, int last) const {
     auto Lcol = [&](int yy) {
       float v = 0;
       int n = 0;
@@ -369,52 +430,92 @@ TeethExtraction extract_teeth(const TeethInput& in, const ExtractOptions& opt) {
       const float contrast = std::min(top, bot) - v;
       if (contrast >= 15.0f && contrast > vbest) vbest = contrast, vy = yy;
     }
-    if (vy >= 0) {
-      gx.push_back(float(x) + 0.5f);
-      gy.push_back(float(vy) + 0.5f);
+    return vy;
+  }
+
+  // Per tooth column its lower edge and its gap (a run in the mask, else a
+  // valley of L*) (no checks).
+  SplitCandidates split_candidates(const cv::Mat& teeth) const {
+    SplitCandidates sc;
+    for (int x = 0; x < c.w; ++x) {
+      int first = -1, last = -1;
+      for (int y = 0; y < c.h; ++y)
+        if (teeth.at<uint8_t>(y, x)) {
+          if (first < 0) first = y;
+          last = y;
+        }
+      if (first < 0) continue;
+      ++sc.tooth_cols;
+      sc.bx.push_back(float(x) + 0.5f);
+      sc.by.push_back(float(last + 1));
+      int best_len = 0;
+      const int best_a = gap_in_column(teeth, x, first, last, best_len);
+      if (best_a >= 0) {
+        sc.gx.push_back(float(x) + 0.5f);
+        sc.gy.push_back(float(best_a) + 0.5f * float(best_len));
+        continue;
+      }
+      // No gap in the mask: the rows may touch (a thin lower row right below
+      // the upper edge).
+      const int vy = valley_in_column(x, first, last);
+      if (vy >= 0) {
+        sc.gx.push_back(float(x) + 0.5f);
+        sc.gy.push_back(float(vy) + 0.5f);
+      }
+    }
+    if (dbg) {
+      std::fprintf(stderr, "split candidates (%zu of %d tooth columns):", sc.gx.size(), sc.tooth_cols);
+      for (size_t i = 0; i < sc.gx.size(); ++i) std::fprintf(stderr, " %.0f:%.1f", sc.gx[i], sc.gy[i]);
+      std::fprintf(stderr, "\n");
+    }
+    return sc;
+  }
+
+  // The split: a robust quadratic through the gaps (two rows), else just
+  // below the lower edges (one row), held at its end values outside the
+  // columns that support it; checks the one-row fit has enough columns.
+  void fit_split(const SplitCandidates& sc, TeethExtraction& ex) const {
+    double q[3] = {0, 0, 0};
+    const float s = std::max(1.0f, 0.25f * D);
+    // The fit holds only over the columns that support it: outside their x
+    // range the split stays at its end value (a lower row seen only in the
+    // middle must not bend the split across the side teeth).
+    float fit_lo = 0, fit_hi = float(c.w);
+    bool two_rows = int(sc.gx.size()) >= std::max(5, sc.tooth_cols / 6) &&
+                    fit_quadratic(sc.gx, sc.gy, xc_crop, s, q, &fit_lo, &fit_hi);
+    if (!two_rows) {
+      if (!fit_quadratic(sc.bx, sc.by, xc_crop, s, q, &fit_lo, &fit_hi))
+        throw InputError(where(name, "teeth", "no teeth found between the lips (too few tooth columns)"));
+      q[0] += 0.01 * D;
+    }
+    ex.split_x0 = c.ox;
+    ex.split.resize(size_t(c.w));
+    for (int x = 0; x < c.w; ++x) {
+      const double t = (std::clamp(double(x) + 0.5, double(fit_lo), double(fit_hi)) - xc_crop) / s;
+      ex.split[size_t(x)] = float(q[0] + q[1] * t + q[2] * t * t) + float(c.oy);
+    }
+    {
+      const double t = (std::clamp(double(xc_crop), double(fit_lo), double(fit_hi)) - xc_crop) / s;
+      ex.split_y = float(q[0] + q[1] * t + q[2] * t * t) + float(c.oy);
     }
   }
-  if (dbg) {
-    std::fprintf(stderr, "split candidates (%zu of %d tooth columns):", gx.size(), tooth_cols);
-    for (size_t i = 0; i < gx.size(); ++i) std::fprintf(stderr, " %.0f:%.1f", gx[i], gy[i]);
-    std::fprintf(stderr, "\n");
-  }
-  double q[3] = {0, 0, 0};
-  const float s = std::max(1.0f, 0.25f * D);
-  // The fit holds only over the columns that support it: outside their x
-  // range the split stays at its end value (a lower row seen only in the
-  // middle must not bend the split across the side teeth).
-  float fit_lo = 0, fit_hi = float(c.w);
-  bool two_rows = int(gx.size()) >= std::max(5, tooth_cols / 6) && fit_quadratic(gx, gy, xc_crop, s, q, &fit_lo, &fit_hi);
-  if (!two_rows) {
-    if (!fit_quadratic(bx, by, xc_crop, s, q, &fit_lo, &fit_hi))
-      throw InputError(where(name, "teeth", "no teeth found between the lips (too few tooth columns)"));
-    q[0] += 0.01 * D;
-  }
-  ex.split_x0 = c.ox;
-  ex.split.resize(size_t(c.w));
-  for (int x = 0; x < c.w; ++x) {
-    const double t = (std::clamp(double(x) + 0.5, double(fit_lo), double(fit_hi)) - xc_crop) / s;
-    ex.split[size_t(x)] = float(q[0] + q[1] * t + q[2] * t * t) + float(c.oy);
-  }
-  {
-    const double t = (std::clamp(double(xc_crop), double(fit_lo), double(fit_hi)) - xc_crop) / s;
-    ex.split_y = float(q[0] + q[1] * t + q[2] * t * t) + float(c.oy);
+
+  // The tooth pixels above and below the split, specks removed (no checks).
+  void split_rows(const cv::Mat& teeth, const TeethExtraction& ex, cv::Mat& up, cv::Mat& lo) const {
+    up = cv::Mat::zeros(c.h, c.w, CV_8U), lo = cv::Mat::zeros(c.h, c.w, CV_8U);
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x)
+        if (teeth.at<uint8_t>(y, x)) {
+          const float sy = ex.split[size_t(x)] - float(c.oy);
+          (float(y) + 0.5f < sy ? up : lo).at<uint8_t>(y, x) = 255;
+        }
+    up = keep_components(up, min_area);
+    lo = keep_components(lo, min_area);
+    if (dbg) debug_dump(dbg, "upper", up), debug_dump(dbg, "lower", lo);
   }
 
-  // ---- the rows -----------------------------------------------------------------
-  cv::Mat up = cv::Mat::zeros(c.h, c.w, CV_8U), lo = cv::Mat::zeros(c.h, c.w, CV_8U);
-  for (int y = 0; y < c.h; ++y)
-    for (int x = 0; x < c.w; ++x)
-      if (teeth.at<uint8_t>(y, x)) {
-        const float sy = ex.split[size_t(x)] - float(c.oy);
-        (float(y) + 0.5f < sy ? up : lo).at<uint8_t>(y, x) = 255;
-      }
-  up = keep_components(up, min_area);
-  lo = keep_components(lo, min_area);
-  if (dbg) debug_dump(dbg, "upper", up), debug_dump(dbg, "lower", lo);
-
-  auto make_row = [&](const cv::Mat& m, bool upper, TeethRow& row) {
+  // The row's pixel count, rectangle and texture (alpha: the mask) (no checks).
+  void row_texture(const cv::Mat& m, TeethRow& row) const {
     row.tooth_pixels = cv::countNonZero(m);
     if (row.tooth_pixels == 0) return;
     const cv::Rect r = cv::boundingRect(m);
@@ -430,7 +531,12 @@ TeethExtraction extract_teeth(const TeethInput& in, const ExtractOptions& opt) {
         o[0] = p[0], o[1] = p[1], o[2] = p[2];
         o[3] = m.at<uint8_t>(r.y + y, r.x + x) ? 255 : 0;
       }
-    // The incisors' centre line: the seam between the central incisors.
+  }
+
+  // The incisors' centre line (crop x): the seam between the central
+  // incisors, the darkest column within 0.07 D of the centre line when it is
+  // clearly darker, else the centre line (no checks).
+  float seam_x(const cv::Mat& m, bool upper) const {
     const int xa = std::max(0, int(std::floor(xc_crop - 0.07f * D))),
               xb = std::min(c.w - 1, int(std::ceil(xc_crop + 0.07f * D)));
     // Mean unfiltered L* per column over a band inside the row, 0.01 D to
@@ -443,39 +549,47 @@ TeethExtraction extract_teeth(const TeethInput& in, const ExtractOptions& opt) {
       if (!std::isnan(e)) col_edges.push_back(e);
     }
     float tip_x = xc_crop;
-    if (col_edges.size() >= 5) {
-      const float e_ref = quantile(col_edges, 0.5f);
-      const int off = std::max(1, int(std::lround(0.01f * D))), depth = std::max(3, int(std::lround(0.06f * D)));
-      const int ya = upper ? int(std::floor(e_ref)) - off - depth : int(std::floor(e_ref)) + off;
-      std::vector<float> bright;
-      for (int x = xa; x <= xb; ++x) {
-        double sum = 0;
-        int n = 0;
-        for (int y = std::max(0, ya); y < std::min(c.h, ya + depth); ++y) sum += Lr.at<uint8_t>(y, x), ++n;
-        bright.push_back(n ? float(sum / n) : 0.0f);
-      }
-      const float med = quantile(bright, 0.5f);
-      int best = -1;
-      float bmin = 1e30f;
-      for (size_t i = 1; i + 1 < bright.size(); ++i)
-        if (bright[i] < bmin) bmin = bright[i], best = int(i);
-      if (best >= 0 && bmin < med - 6.0f) {
-        // The darkest column, refined by a parabola.
-        const size_t i = size_t(best);
-        float d = 0;
-        if (i >= 1 && i + 1 < bright.size()) {
-          const float l = bright[i - 1], r = bright[i + 1], m0 = bright[i], den = l - 2 * m0 + r;
-          if (den > 1e-3f) d = std::clamp(0.5f * (l - r) / den, -0.5f, 0.5f);
-        }
-        tip_x = float(xa) + float(i) + 0.5f + d;
-      }
-      if (dbg) {
-        std::fprintf(stderr, "seam: xc=%.2f med=%.1f bmin=%.1f -> tip_x=%.2f (photo %.2f)\n", xc_crop, med, bmin, tip_x,
-                     tip_x + float(c.ox));
-        for (size_t i = 0; i < bright.size(); ++i) std::fprintf(stderr, " %d:%.0f", int(xa + int(i) + c.ox), bright[i]);
-        std::fprintf(stderr, "\n");
-      }
+    if (col_edges.size() < 5) return tip_x;
+    const float e_ref = quantile(col_edges, 0.5f);
+    const int off = std::max(1, int(std::lround(0.01f * D))), depth = std::max(3, int(std::lround(0.06f * D)));
+    const int ya = upper ? int(std::floor(e_ref)) - off - depth : int(std::floor(e_ref)) + off;
+    std::vector<float> bright;
+    for (int x = xa; x <= xb; ++x) {
+      double sum = 0;
+      int n = 0;
+      for (int y = std::max(0, ya); y < std::min(c.h, ya + depth); ++y) sum += Lr.at<uint8_t>(y, x), ++n;
+      bright.push_back(n ? float(sum / n) : 0.0f);
     }
+    const float med = quantile(bright, 0.5f);
+    int best = -1;
+    float bmin = 1e30f;
+    for (size_t i = 1; i + 1 < bright.size(); ++i)
+      if (bright[i] < bmin) bmin = bright[i], best = int(i);
+    if (best >= 0 && bmin < med - 6.0f) {
+      // The darkest column, refined by a parabola.
+      const size_t i = size_t(best);
+      float d = 0;
+      if (i >= 1 && i + 1 < bright.size()) {
+        const float l = bright[i - 1], r = bright[i + 1], m0 = bright[i], den = l - 2 * m0 + r;
+        if (den > 1e-3f) d = std::clamp(0.5f * (l - r) / den, -0.5f, 0.5f);
+      }
+      tip_x = float(xa) + float(i) + 0.5f + d;
+    }
+    if (dbg) {
+      std::fprintf(stderr, "seam: xc=%.2f med=%.1f bmin=%.1f -> tip_x=%.2f (photo %.2f)\n", xc_crop, med, bmin, tip_x,
+                   tip_x + float(c.ox));
+      for (size_t i = 0; i < bright.size(); ++i) std::fprintf(stderr, " %d:%.0f", int(xa + int(i) + c.ox), bright[i]);
+      std::fprintf(stderr, "\n");
+    }
+    return tip_x;
+  }
+
+  // One row: texture, seam and tip (the median incisal edge within 0.04 D of
+  // the seam); found only when at least 2 columns give an edge.
+  void make_row(const cv::Mat& m, bool upper, TeethRow& row) const {
+    row_texture(m, row);
+    if (row.tooth_pixels == 0) return;
+    const float tip_x = seam_x(m, upper);
     std::vector<float> edges;
     const float band = std::max(2.0f, 0.04f * D);
     for (int x = 0; x < c.w; ++x) {
@@ -486,13 +600,29 @@ TeethExtraction extract_teeth(const TeethInput& in, const ExtractOptions& opt) {
     if (edges.size() < 2) return;
     row.found = true;
     row.tip = {tip_x + float(c.ox), quantile(edges, 0.5f) + float(c.oy)};
-  };
-  make_row(up, true, ex.upper);
-  make_row(lo, false, ex.lower);
+  }
+};
+
+}  // namespace
+
+TeethExtraction extract_teeth(const TeethInput& in, const ExtractOptions& opt) {
+  const std::string name = file_name(in);
+  TeethExtraction ex = read_landmarks(in, opt, name);
+  eye_unit(name, ex);
+  const auto& P = ex.landmarks;
+  const float D = ex.eye_distance_px;
+  const Crop c = mouth_box(P, D, in.image, name);
+  Extractor x{in.image, name, D, c, std::getenv("IM_TEETH_DEBUG"), ex.centre_x - float(c.ox)};
+  const cv::Mat teeth = x.classify(P);
+  x.fit_split(x.split_candidates(teeth), ex);
+  cv::Mat up, lo;
+  x.split_rows(teeth, ex, up, lo);
+  x.make_row(up, true, ex.upper);
+  x.make_row(lo, false, ex.lower);
   if (!ex.upper.found)
     throw InputError(where(name, "teeth",
                            "no teeth found between the lips (no upper incisors near the mouth's centre line)"));
-  if (ex.lower.tooth_pixels < std::max(min_area, int(0.08f * float(ex.upper.tooth_pixels)))) ex.lower.found = false;
+  if (ex.lower.tooth_pixels < std::max(x.min_area, int(0.08f * float(ex.upper.tooth_pixels)))) ex.lower.found = false;
   return ex;
 }
 
