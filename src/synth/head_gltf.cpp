@@ -565,23 +565,29 @@ std::vector<HeadPose> head_track(uint64_t seed, const std::vector<TimedSyllable>
   return out;
 }
 
-HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyllable>& syllables, int frames,
-                    int fps) {
-  if (frames < 2 || fps <= 0) throw std::invalid_argument("make_head: frames >= 2 and fps > 0 expected");
-  Face face;
-  {
-    Rng r(seed_for(seed, 10));
-    face.eye_x = sp.eye_distance_m / 2;
-    face.nose_scale = 0.92 + 0.16 * r.uniform();
-    face.lip_scale = 0.92 + 0.16 * r.uniform();
-    face.chin_scale = 0.85 + 0.3 * r.uniform();
-    face.nose_tip_y = 0.032 + 0.004 * r.uniform();
-  }
+namespace {
 
-  // --- Vertices: kRings rings of kN, then kN pole copies (one per fan
-  // triangle, so each carries its own UV on the texture disc's rim).
+constexpr int kVertices = kRings * kN + kN;  // the rings, then one pole copy per fan triangle
+
+// The face of the seed's speaker: eye distance from `sp`, small random
+// variations of the nose, lips, chin and nose tip (no checks).
+Face face_for(uint64_t seed, const Speaker& sp) {
+  Face face;
+  Rng r(seed_for(seed, 10));
+  face.eye_x = sp.eye_distance_m / 2;
+  face.nose_scale = 0.92 + 0.16 * r.uniform();
+  face.lip_scale = 0.92 + 0.16 * r.uniform();
+  face.chin_scale = 0.85 + 0.3 * r.uniform();
+  face.nose_tip_y = 0.032 + 0.004 * r.uniform();
+  return face;
+}
+
+// Vertices: kRings rings of kN, then kN pole copies (one per fan triangle,
+// so each carries its own UV on the texture disc's rim); positions, UVs and
+// the per-vertex generation data (no checks).
+Mesh head_vertices(const Face& face) {
   Mesh m;
-  const int nv = kRings * kN + kN;
+  const int nv = kVertices;
   m.pos.resize(nv); m.uv.resize(nv); m.q.resize(nv); m.ring_bv.resize(nv); m.cs.resize(nv); m.sn.resize(nv);
   for (int k = 0; k < kRings; ++k) {
     const double b = ring_b(face, k), A = ring_a(face, b);
@@ -607,9 +613,12 @@ HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyl
   }
   for (int i = 0; i < nv; ++i)
     m.uv[i] = glm::vec2(float(0.5 + m.q[i].x / (2 * face.Q)), float(0.5 - m.q[i].y / (2 * face.Q)));
+  return m;
+}
 
-  // --- Triangles: quads between rings (counter-clockwise seen from outside),
-  // a fan to the pole; nothing inside ring 0.
+// Triangles: quads between rings (counter-clockwise seen from outside), a
+// fan to the pole; nothing inside ring 0 (no checks).
+void add_triangles(Mesh& m) {
   for (int k = 0; k + 1 < kRings; ++k)
     for (int j = 0; j < kN; ++j) {
       const uint32_t a = vid(k, j), b = vid(k + 1, j), c = vid(k + 1, j + 1), d = vid(k, j + 1);
@@ -617,26 +626,30 @@ HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyl
     }
   for (int j = 0; j < kN; ++j)
     m.idx.insert(m.idx.end(), {uint32_t(vid(kRings - 1, j)), uint32_t(kRings * kN + j), uint32_t(vid(kRings - 1, j + 1))});
+}
 
-  // --- Smooth normals (area-weighted; the pole copies share one).
-  {
-    std::vector<dvec3> acc(nv, dvec3(0));
-    for (size_t t = 0; t < m.idx.size(); t += 3) {
-      const dvec3 p0(m.pos[m.idx[t]]), p1(m.pos[m.idx[t + 1]]), p2(m.pos[m.idx[t + 2]]);
-      const dvec3 n = glm::cross(p1 - p0, p2 - p0);
-      for (int k = 0; k < 3; ++k) acc[m.idx[t + k]] += n;
-    }
-    dvec3 pn(0);
-    for (int j = 0; j < kN; ++j) pn += acc[kRings * kN + j];
-    for (int j = 0; j < kN; ++j) acc[kRings * kN + j] = pn;
-    m.nrm.resize(nv);
-    for (int i = 0; i < nv; ++i) m.nrm[i] = glm::vec3(glm::normalize(acc[i]));
+// Smooth normals (area-weighted; the pole copies share one) (no checks).
+void add_normals(Mesh& m) {
+  const int nv = kVertices;
+  std::vector<dvec3> acc(nv, dvec3(0));
+  for (size_t t = 0; t < m.idx.size(); t += 3) {
+    const dvec3 p0(m.pos[m.idx[t]]), p1(m.pos[m.idx[t + 1]]), p2(m.pos[m.idx[t + 2]]);
+    const dvec3 n = glm::cross(p1 - p0, p2 - p0);
+    for (int k = 0; k < 3; ++k) acc[m.idx[t + k]] += n;
   }
+  dvec3 pn(0);
+  for (int j = 0; j < kN; ++j) pn += acc[kRings * kN + j];
+  for (int j = 0; j < kN; ++j) acc[kRings * kN + j] = pn;
+  m.nrm.resize(nv);
+  for (int i = 0; i < nv; ++i) m.nrm[i] = glm::vec3(glm::normalize(acc[i]));
+}
 
-  // --- Skin weights: the jaw carries the lower face below the line from the
-  // mouth corners to the jaw joints; at the lips the lower lip follows it by
-  // a smoothstep of -sin of its ring angle, so the corners stay pinned and
-  // the opening is a lens.
+// Skin weights: the jaw carries the lower face below the line from the
+// mouth corners to the jaw joints; at the lips the lower lip follows it by
+// a smoothstep of -sin of its ring angle, so the corners stay pinned and
+// the opening is a lens (no checks).
+void add_skin_weights(Mesh& m) {
+  const int nv = kVertices;
   m.joints.assign(nv, {0, 1, 0, 0});  // a joint with zero weight is written as 0 (glTF validator)
   m.weights.resize(nv);
   for (int i = 0; i < nv; ++i) {
@@ -652,89 +665,127 @@ HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyl
     m.weights[i] = glm::vec4(1.0f - wf, wf, 0, 0);
     if (wf == 0.0f) m.joints[i][1] = 0;
   }
+}
 
-  // --- Morph targets.
-  m.targets.assign(5, std::vector<glm::vec3>(nv, glm::vec3(0)));
+// Morph targets: the five fields on the ring vertices, zero at the pole (no checks).
+void add_morph_targets(Mesh& m) {
+  m.targets.assign(5, std::vector<glm::vec3>(kVertices, glm::vec3(0)));
   for (int i = 0; i < kRings * kN; ++i) {
     std::array<dvec3, 5> d;
     morph_fields(m.ring_bv[i], m.cs[i], m.sn[i], m.q[i], d);
     for (int t = 0; t < 5; ++t) m.targets[t][i] = glm::vec3(d[t]);
   }
+}
 
-  // --- Landmarks.
+// The inner lip loop: ring 0, the upper lip left to right in X, then the
+// lower lip back (no checks).
+std::vector<int> inner_lip_loop() {
   const int jl = kN / 2, jr = 0;  // corners: smallest X at j = kN/2 (q.x = -w), largest at j = 0
   std::vector<int> inner;
   for (int j = jl; j >= jr; --j) inner.push_back(vid(0, j));           // upper lip, left to right in X
   for (int j = kN - 1; j > jl; --j) inner.push_back(vid(0, j));        // lower lip back
-  // ANS: on the upper midline, the last vertex below the nose's underside
-  // (where the surface starts to come forward again toward the nose tip).
-  int ans = -1, chin = -1;
-  {
-    const int jm = kN / 4;
-    double zmin = 1e9;
-    for (int k = 1; k < kRings; ++k) {
-      const glm::vec3& p = m.pos[vid(k, jm)];
-      if (p.y > face.nose_tip_y) break;
-      if (p.y > 0.008 && p.z < zmin) { zmin = p.z; ans = vid(k, jm); }
-    }
-    // Chin: the lowest lower-midline vertex that still faces forward.
-    const int jc = 3 * kN / 4;
-    double ymin = 1e9;
-    for (int k = 1; k < kRings; ++k) {
-      const int i = vid(k, jc);
-      if (m.pos[i].y > -0.02) continue;
-      if (m.nrm[i].z < 0.45) break;
-      if (m.pos[i].y < ymin) { ymin = m.pos[i].y; chin = i; }
-    }
-  }
-  int eye_l = -1;
-  {
-    double best = 1e9;
-    for (int i = 0; i < kRings * kN; ++i) {
-      const glm::vec3& p = m.pos[i];
-      if (p.z < -0.04 || p.x < 0) continue;
-      const double dd = std::hypot(p.x - face.eye_x, p.y - face.eye_y);
-      if (dd < best) { best = dd; eye_l = i; }
-    }
-  }
-  if (ans < 0 || chin < 0 || eye_l < 0) throw std::logic_error("make_head: landmark search failed");
-  const int eye_r = vid(eye_l / kN, mirror_j(eye_l % kN));
-  json lm = {{"format", "innermouth-landmarks"}, {"version", 1}, {"mesh", 0}, {"ans", ans}, {"chin", chin},
-             {"eye_left", eye_l}, {"eye_right", eye_r}, {"inner_lip", inner}};
+  return inner;
+}
 
-  // --- Texture.
+// ANS: on the upper midline, the last vertex below the nose's underside
+// (where the surface starts to come forward again toward the nose tip);
+// -1 when none (no checks).
+int ans_vertex(const Mesh& m, const Face& face) {
+  int ans = -1;
+  const int jm = kN / 4;
+  double zmin = 1e9;
+  for (int k = 1; k < kRings; ++k) {
+    const glm::vec3& p = m.pos[vid(k, jm)];
+    if (p.y > face.nose_tip_y) break;
+    if (p.y > 0.008 && p.z < zmin) { zmin = p.z; ans = vid(k, jm); }
+  }
+  return ans;
+}
+
+// Chin: the lowest lower-midline vertex that still faces forward; -1 when
+// none (no checks).
+int chin_vertex(const Mesh& m) {
+  int chin = -1;
+  const int jc = 3 * kN / 4;
+  double ymin = 1e9;
+  for (int k = 1; k < kRings; ++k) {
+    const int i = vid(k, jc);
+    if (m.pos[i].y > -0.02) continue;
+    if (m.nrm[i].z < 0.45) break;
+    if (m.pos[i].y < ymin) { ymin = m.pos[i].y; chin = i; }
+  }
+  return chin;
+}
+
+// The left eye: the front ring vertex (+X) nearest the eye centre; -1 when
+// none (no checks).
+int eye_vertex(const Mesh& m, const Face& face) {
+  int eye_l = -1;
+  double best = 1e9;
+  for (int i = 0; i < kRings * kN; ++i) {
+    const glm::vec3& p = m.pos[i];
+    if (p.z < -0.04 || p.x < 0) continue;
+    const double dd = std::hypot(p.x - face.eye_x, p.y - face.eye_y);
+    if (dd < best) { best = dd; eye_l = i; }
+  }
+  return eye_l;
+}
+
+// The landmarks object (and the eye vertices, the right one the left's
+// mirror); checks every search found its vertex.
+json find_landmarks(const Mesh& m, const Face& face, int& eye_l, int& eye_r) {
+  const std::vector<int> inner = inner_lip_loop();
+  const int ans = ans_vertex(m, face), chin = chin_vertex(m);
+  eye_l = eye_vertex(m, face);
+  if (ans < 0 || chin < 0 || eye_l < 0) throw std::logic_error("make_head: landmark search failed");
+  eye_r = vid(eye_l / kN, mirror_j(eye_l % kN));
+  return {{"format", "innermouth-landmarks"}, {"version", 1}, {"mesh", 0}, {"ans", ans}, {"chin", chin},
+          {"eye_left", eye_l}, {"eye_right", eye_r}, {"inner_lip", inner}};
+}
+
+// The skin texture as PNG, irises at the eye vertices; checks the encoding.
+std::vector<uint8_t> skin_png(const Face& face, const Speaker& sp, uint64_t seed, const Mesh& m, int eye_l, int eye_r) {
   Painter painter{face, sp, seed, dvec2(m.pos[eye_l].x, m.pos[eye_l].y), dvec2(m.pos[eye_r].x, m.pos[eye_r].y)};
   const cv::Mat tex = painter.paint();
   std::vector<uint8_t> png;
   if (!cv::imencode(".png", tex, png, {cv::IMWRITE_PNG_COMPRESSION, 6}))
     throw std::runtime_error("make_head: PNG encoding failed");
+  return png;
+}
 
-  // --- Tracks.
-  const std::vector<MouthPose> mouth = mouth_track(seed, syllables, frames, fps);
-  const std::vector<HeadPose> head = head_track(seed, syllables, frames, fps);
+// Accessor indices of the mesh's primitive.
+struct MeshAccessors {
+  int idx, pos, nrm, uv, jnt, wgt;
+  json targets;  // [{"POSITION": accessor}] per morph target
+};
 
-  // --- Buffers and JSON.
-  GlbBuilder g;
-  const int a_idx = g.indices(m.idx);
-  const int a_pos = g.vec3s(m.pos, 34962, true);
-  const int a_nrm = g.vec3s(m.nrm, 34962, false);
+// The mesh's accessors in the buffer: indices, positions, normals, UVs,
+// joints, weights, the morph targets (no checks).
+MeshAccessors add_mesh_accessors(GlbBuilder& g, const Mesh& m) {
+  MeshAccessors a;
+  a.idx = g.indices(m.idx);
+  a.pos = g.vec3s(m.pos, 34962, true);
+  a.nrm = g.vec3s(m.nrm, 34962, false);
   std::vector<float> uvf;
   for (const auto& t : m.uv) { uvf.push_back(t.x); uvf.push_back(t.y); }
-  const int a_uv = g.floats(uvf, 2, "VEC2", 34962, false);
-  const int a_jnt = [&] {
+  a.uv = g.floats(uvf, 2, "VEC2", 34962, false);
+  a.jnt = [&] {
     const int vw = g.view(m.joints.data(), m.joints.size() * 4, 34962);
     g.accessors.push_back({{"bufferView", vw}, {"componentType", 5121}, {"count", m.joints.size()}, {"type", "VEC4"}});
     return int(g.accessors.size()) - 1;
   }();
   std::vector<float> wf;
   for (const auto& w : m.weights) { wf.push_back(w.x); wf.push_back(w.y); wf.push_back(w.z); wf.push_back(w.w); }
-  const int a_wgt = g.floats(wf, 4, "VEC4", 34962, false);
-  json targets = json::array();
-  for (int t = 0; t < 5; ++t) targets.push_back({{"POSITION", g.vec3s(m.targets[t], 34962, true)}});
+  a.wgt = g.floats(wf, 4, "VEC4", 34962, false);
+  a.targets = json::array();
+  for (int t = 0; t < 5; ++t) a.targets.push_back({{"POSITION", g.vec3s(m.targets[t], 34962, true)}});
+  return a;
+}
 
-  // Inverse bind matrices: the joints' rest transforms are pure translations,
-  // taken from the float node translations so bind pose and matrices agree.
-  const glm::vec3 head_t(kHeadPivot), jaw_t(kJawPivot - kHeadPivot), jaw_global = head_t + jaw_t;
+// Inverse bind matrices: the joints' rest transforms are pure translations,
+// taken from the float node translations so bind pose and matrices agree
+// (no checks).
+int add_inverse_binds(GlbBuilder& g, const glm::vec3& head_t, const glm::vec3& jaw_global) {
   std::vector<float> ibm(32, 0.0f);
   for (int k = 0; k < 2; ++k) {
     const glm::vec3 tr = k == 0 ? head_t : jaw_global;
@@ -742,8 +793,19 @@ HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyl
     M[0] = M[5] = M[10] = M[15] = 1.0f;
     M[12] = float(-tr.x); M[13] = float(-tr.y); M[14] = float(-tr.z);
   }
-  const int a_ibm = g.floats(ibm, 16, "MAT4", 0, false);
+  return g.floats(ibm, 16, "MAT4", 0, false);
+}
 
+// Accessor indices of the animation's keyframes.
+struct TrackAccessors {
+  int time, head_rot, head_tr, jaw_rot, morph;
+};
+
+// The keyframes of every frame: times, head rotation and translation
+// (about the head joint's rest translation), jaw rotation, morph weights
+// (no checks).
+TrackAccessors add_track_accessors(GlbBuilder& g, const std::vector<HeadPose>& head, const std::vector<MouthPose>& mouth,
+                                   int frames, int fps, const glm::vec3& head_t) {
   std::vector<float> times(frames), head_rot, head_tr, jaw_rot, morph;
   for (int f = 0; f < frames; ++f) {
     times[f] = float(double(f) / fps);
@@ -755,13 +817,20 @@ HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyl
     jaw_rot.insert(jaw_rot.end(), {jq.x, jq.y, jq.z, jq.w});
     for (int t = 0; t < 5; ++t) morph.push_back(float(mouth[f].weights[t]));
   }
-  const int a_time = g.floats(times, 1, "SCALAR", 0, true);
-  const int a_hrot = g.floats(head_rot, 4, "VEC4", 0, false);
-  const int a_htr = g.floats(head_tr, 3, "VEC3", 0, false);
-  const int a_jrot = g.floats(jaw_rot, 4, "VEC4", 0, false);
-  const int a_morph = g.floats(morph, 1, "SCALAR", 0, false);
-  const int v_png = g.view(png.data(), png.size(), 0);
+  TrackAccessors a;
+  a.time = g.floats(times, 1, "SCALAR", 0, true);
+  a.head_rot = g.floats(head_rot, 4, "VEC4", 0, false);
+  a.head_tr = g.floats(head_tr, 3, "VEC3", 0, false);
+  a.jaw_rot = g.floats(jaw_rot, 4, "VEC4", 0, false);
+  a.morph = g.floats(morph, 1, "SCALAR", 0, false);
+  return a;
+}
 
+// The glTF document: scene, nodes (face, head and jaw joints), skin, mesh
+// with its landmarks, skin material and texture, the speech animation (no
+// checks).
+json gltf_document(const MeshAccessors& ma, const TrackAccessors& ta, int a_ibm, int v_png, const json& lm,
+                   const glm::vec3& head_t, const glm::vec3& jaw_t) {
   json names = json::array();
   for (const char* n : kHeadTargetNames) names.push_back(n);
   json doc;
@@ -774,9 +843,9 @@ HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyl
       {{"name", "jaw"}, {"translation", {jaw_t.x, jaw_t.y, jaw_t.z}}},
   });
   doc["skins"] = json::array({{{"name", "head_jaw"}, {"joints", {1, 2}}, {"skeleton", 1}, {"inverseBindMatrices", a_ibm}}});
-  json prim = {{"attributes", {{"POSITION", a_pos}, {"NORMAL", a_nrm}, {"TEXCOORD_0", a_uv}, {"JOINTS_0", a_jnt},
-                               {"WEIGHTS_0", a_wgt}}},
-               {"indices", a_idx}, {"material", 0}, {"mode", 4}, {"targets", targets}};
+  json prim = {{"attributes", {{"POSITION", ma.pos}, {"NORMAL", ma.nrm}, {"TEXCOORD_0", ma.uv}, {"JOINTS_0", ma.jnt},
+                               {"WEIGHTS_0", ma.wgt}}},
+               {"indices", ma.idx}, {"material", 0}, {"mode", 4}, {"targets", ma.targets}};
   doc["meshes"] = json::array({{{"name", "head"}, {"primitives", {prim}}, {"weights", {0, 0, 0, 0, 0}},
                                 {"extras", {{"targetNames", names}, {"innermouth_landmarks", lm}}}}});
   doc["materials"] = json::array({{{"name", "skin"},
@@ -788,14 +857,44 @@ HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyl
   doc["images"] = json::array({{{"name", "skin"}, {"bufferView", v_png}, {"mimeType", "image/png"}}});
   json samplers = json::array(), channels = json::array();
   auto channel = [&](int out, int node, const char* path) {
-    samplers.push_back({{"input", a_time}, {"output", out}, {"interpolation", "LINEAR"}});
+    samplers.push_back({{"input", ta.time}, {"output", out}, {"interpolation", "LINEAR"}});
     channels.push_back({{"sampler", int(samplers.size()) - 1}, {"target", {{"node", node}, {"path", path}}}});
   };
-  channel(a_hrot, 1, "rotation");
-  channel(a_htr, 1, "translation");
-  channel(a_jrot, 2, "rotation");
-  channel(a_morph, 0, "weights");
+  channel(ta.head_rot, 1, "rotation");
+  channel(ta.head_tr, 1, "translation");
+  channel(ta.jaw_rot, 2, "rotation");
+  channel(ta.morph, 0, "weights");
   doc["animations"] = json::array({{{"name", "speech"}, {"samplers", samplers}, {"channels", channels}}});
+  return doc;
+}
+
+}  // namespace
+
+HeadAsset make_head(uint64_t seed, const Speaker& sp, const std::vector<TimedSyllable>& syllables, int frames,
+                    int fps) {
+  if (frames < 2 || fps <= 0) throw std::invalid_argument("make_head: frames >= 2 and fps > 0 expected");
+  const Face face = face_for(seed, sp);
+  Mesh m = head_vertices(face);
+  add_triangles(m);
+  add_normals(m);
+  add_skin_weights(m);
+  add_morph_targets(m);
+  int eye_l = -1, eye_r = -1;
+  const json lm = find_landmarks(m, face, eye_l, eye_r);
+  const std::vector<uint8_t> png = skin_png(face, sp, seed, m, eye_l, eye_r);
+
+  // Tracks.
+  const std::vector<MouthPose> mouth = mouth_track(seed, syllables, frames, fps);
+  const std::vector<HeadPose> head = head_track(seed, syllables, frames, fps);
+
+  // Buffers and JSON.
+  GlbBuilder g;
+  const MeshAccessors ma = add_mesh_accessors(g, m);
+  const glm::vec3 head_t(kHeadPivot), jaw_t(kJawPivot - kHeadPivot), jaw_global = head_t + jaw_t;
+  const int a_ibm = add_inverse_binds(g, head_t, jaw_global);
+  const TrackAccessors ta = add_track_accessors(g, head, mouth, frames, fps, head_t);
+  const int v_png = g.view(png.data(), png.size(), 0);
+  json doc = gltf_document(ma, ta, a_ibm, v_png, lm, head_t, jaw_t);
   HeadAsset out;
   out.glb = g.finish(doc);
   out.landmarks_json = lm.dump(2) + "\n";
