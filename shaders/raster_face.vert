@@ -2,18 +2,13 @@
 #extension GL_GOOGLE_include_directive : require
 // Raster pass: the glTF face, morphed and skinned here (face_eval.glsl) from
 // the per-frame weights and joint matrices. Push constants as raster_mesh.vert
-// (clip_from_model is clip-from-world). Fragment stage: raster_mesh.frag.
+// (clip_from_model is clip-from-world). Fragment stage: raster_opaque.frag.
+#include "raster_config.h"
 layout(location = 1) in vec2 in_uv;
 layout(location = 2) in uvec4 in_joints;
 layout(location = 3) in vec4 in_weights;
 
-layout(push_constant) uniform PC {
-  mat4 clip_from_model;
-  vec4 colour;
-  vec4 light;
-  uint object_id;
-  uint flags;
-} pc;
+layout(push_constant) uniform PC { RASTER_PC_FIELDS } pc;
 
 #include "face_eval.glsl"
 

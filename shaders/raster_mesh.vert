@@ -1,16 +1,12 @@
 #version 450
+#extension GL_GOOGLE_include_directive : require
 // Raster pass (src/raster/raster.cpp): one mesh draw. The push-constant
-// block is shared with raster_mesh.frag and mirrors raster::PushConstants.
+// block (raster_config.h) is the same in every raster shader.
+#include "raster_config.h"
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec2 in_uv;
 
-layout(push_constant) uniform PC {
-  mat4 clip_from_model;
-  vec4 colour;       // multiplies the texture (or is the colour when untextured)
-  vec4 light;        // xyz: model-space headlight direction, w: ambient (lit draws)
-  uint object_id;
-  uint flags;        // 1 unlit, 2 textured, 4 alpha cutout (discard a < 0.5)
-} pc;
+layout(push_constant) uniform PC { RASTER_PC_FIELDS } pc;
 
 layout(location = 0) out vec2 v_uv;
 layout(location = 1) out vec3 v_model;

@@ -5,13 +5,8 @@
 // model/tongue_model.h) - no tessellation stages. No vertex attributes:
 // vertex k is texel (k % W, k / W). Push constants as raster_mesh.vert
 // (clip_from_model: clip from the lower teeth row space).
-layout(push_constant) uniform PC {
-  mat4 clip_from_model;
-  vec4 colour;
-  vec4 light;
-  uint object_id;
-  uint flags;
-} pc;
+#include "raster_config.h"
+layout(push_constant) uniform PC { RASTER_PC_FIELDS } pc;
 
 #include "tongue_eval.glsl"
 

@@ -6,14 +6,8 @@
 #ifndef TONGUE_EVAL_GLSL
 #define TONGUE_EVAL_GLSL
 
-// std430: exactly model::TongueParams (16 scalars, 64 bytes).
-struct TongueParams {
-  float a_t, b_t, z_tip, mu;
-  float x_tip, sigma, k_disp, mean_luma;
-  float y_floor, px_scale, k_curl;
-  int curl;
-  int width, height, pad0, pad1;
-};
+// struct TongueParams (std430, 64 bytes; model::TongueParams in C++).
+#include "raster_config.h"
 
 // Rec.601 luma (0-255) of the texel's 8-bit RGB (texel in [0, 1], UNORM8).
 float tongue_luma(vec4 texel) {

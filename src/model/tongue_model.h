@@ -24,6 +24,7 @@
 
 #include "core/image.h"
 #include "model/teeth_model.h"
+#include "raster_config.h"  // struct TongueParams, shared with the GLSL
 
 namespace im {
 struct TongueDb;
@@ -54,15 +55,8 @@ struct TongueShape {
 };
 TongueShape tongue_shape(const TeethModel& teeth);
 
-// Exactly the std430 layout of struct TongueParams in shaders/tongue_eval.glsl.
-struct TongueParams {
-  float a_t, b_t, z_tip, mu;
-  float x_tip, sigma, k_disp, mean_luma;
-  float y_floor, px_scale, k_curl;
-  int32_t curl;
-  int32_t width, height, pad0, pad1;
-};
-static_assert(sizeof(TongueParams) == 64);
+// The std430 block tongue_vertex() reads (shaders/raster_config.h).
+using TongueParams = raster::TongueParams;
 
 // The pose of one frame from its tongue image (RGBA8, width x height):
 // t = clamp((mean - darkest) / (brightest - darkest), 0, 1), z_tip =

@@ -20,8 +20,6 @@ static constexpr VkFormat kColourFormat = VK_FORMAT_R8G8B8A8_UNORM;
 static constexpr VkFormat kIdFormat = VK_FORMAT_R32_UINT;
 static constexpr uint32_t kStorageSets = 64;
 static constexpr VkDeviceSize kTongueSlot = 256;  // >= minStorageBufferOffsetAlignment (at most 256 by the spec)
-static constexpr uint32_t kMaxMorphTargets = 16;  // face_eval.glsl: vec4 weights[4]
-static constexpr size_t kFaceFrameHeader = 16 + 64;
 
 static void fill_pc(PushConstants& pc, const glm::mat4& m, uint32_t object_id, bool textured, const DrawStyle& style);
 
@@ -192,8 +190,8 @@ Renderer::Renderer(const vk::Context& ctx, int width, int height, const Renderer
                                 vk::MemoryUse::Staging);
     for (int k = 0; k < kMaxTongueDraws; ++k)
       tongue_sets_.push_back(allocate_storage_set(tongue_params_.handle(), kTongueSlot * k,
-                                                  sizeof(model::TongueParams), tongue_params_.handle(),
-                                                  kTongueSlot * k, sizeof(model::TongueParams)));
+                                                  sizeof(TongueParams), tongue_params_.handle(),
+                                                  kTongueSlot * k, sizeof(TongueParams)));
 
     VkCommandPoolCreateInfo cpi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     cpi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
@@ -438,8 +436,8 @@ void Renderer::draw(const Mesh& mesh, const glm::mat4& m, uint32_t object_id, in
 }
 
 static void fill_pc(PushConstants& pc, const glm::mat4& m, uint32_t object_id, bool textured, const DrawStyle& style) {
-  std::memcpy(pc.clip_from_model, &m[0][0], sizeof pc.clip_from_model);
-  for (int k = 0; k < 4; ++k) pc.colour[k] = style.colour[k];
+  pc.clip_from_model = m;
+  pc.colour = style.colour;
   glm::vec3 l(0, 0, 1);
   if (!style.unlit) {
     // Headlight: the model-space direction of the ray through the image centre.
@@ -449,14 +447,12 @@ static void fill_pc(PushConstants& pc, const glm::mat4& m, uint32_t object_id, b
     if (std::isfinite(dir.x) && std::isfinite(dir.y) && std::isfinite(dir.z) && glm::length(dir) > 0)
       l = glm::normalize(dir);
   }
-  pc.light[0] = l.x;
-  pc.light[1] = l.y;
-  pc.light[2] = l.z;
-  pc.light[3] = style.ambient;
+  pc.light = glm::vec4(l, style.ambient);
   pc.object_id = object_id;
-  pc.flags = (style.unlit ? kFlagUnlit : 0u) | (textured ? kFlagTextured : 0u) |
-             (style.alpha_cutout ? kFlagAlphaCutout : 0u) | (style.dark_back_faces ? kFlagDarkBackFaces : 0u) |
-             (style.outside_clockwise ? kFlagOutsideCw : 0u);
+  pc.flags = (style.unlit ? RASTER_FLAG_UNLIT : 0u) | (textured ? RASTER_FLAG_TEXTURED : 0u) |
+             (style.alpha_cutout ? RASTER_FLAG_ALPHA_CUTOUT : 0u) |
+             (style.dark_back_faces ? RASTER_FLAG_DARK_BACK_FACES : 0u) |
+             (style.outside_clockwise ? RASTER_FLAG_OUTSIDE_CW : 0u);
 }
 
 // The face's buffers (face_eval.glsl's layout), shared by the renderer and
@@ -481,7 +477,7 @@ static void pack_attrs(const Animation& a, uint32_t joint_count, uint8_t* ap) {
     const glm::vec2 uv = a.uvs().empty() ? glm::vec2(0) : a.uvs()[i];
     const glm::uvec4 j = skinned ? a.joints()[i] : glm::uvec4(0);
     const glm::vec4 w = skinned ? a.weights()[i] : glm::vec4(0);
-    for (int c = 0; c < 4; ++c)
+    for (int c = 0; c < FACE_JOINTS_PER_VERTEX; ++c)
       if (skinned && j[c] >= joint_count)
         throw VulkanError("raster: face vertex " + std::to_string(i) + " uses a joint out of range");
     std::memcpy(ap + i * 40, &uv, 8);
@@ -490,7 +486,7 @@ static void pack_attrs(const Animation& a, uint32_t joint_count, uint8_t* ap) {
   }
 }
 
-static size_t frame_bytes(uint32_t joint_count) { return kFaceFrameHeader + size_t(std::max<uint32_t>(joint_count, 1)) * 64; }
+static size_t frame_bytes(uint32_t joint_count) { return FACE_FRAME_HEADER_BYTES + size_t(std::max<uint32_t>(joint_count, 1)) * 64; }
 
 // Returns the frame's joint matrices (the node's world when unskinned).
 static std::vector<glm::mat4> pack_frame(const Animation& a, int frame, uint32_t joint_count, uint8_t* fp) {
@@ -500,10 +496,10 @@ static std::vector<glm::mat4> pack_frame(const Animation& a, int frame, uint32_t
   const uint32_t head[4] = {uint32_t(a.vertex_count()), uint32_t(a.morph_targets().size()), uint32_t(m.size()),
                             a.skinned() ? 1u : 0u};
   std::memcpy(fp, head, 16);
-  float weights[16] = {};
-  for (size_t t = 0; t < w.size() && t < 16; ++t) weights[t] = w[t];
-  std::memcpy(fp + 16, weights, 64);
-  std::memcpy(fp + kFaceFrameHeader, m.data(), m.size() * 64);
+  float weights[FACE_MAX_MORPH_TARGETS] = {};
+  for (size_t t = 0; t < w.size() && t < FACE_MAX_MORPH_TARGETS; ++t) weights[t] = w[t];
+  std::memcpy(fp + 16, weights, sizeof weights);
+  std::memcpy(fp + FACE_FRAME_HEADER_BYTES, m.data(), m.size() * 64);
   return m;
 }
 
@@ -511,9 +507,9 @@ int Renderer::add_face(const Animation& a) {
   const size_t n = a.vertex_count();
   if (n == 0 || a.triangles().empty()) throw VulkanError("raster: add_face needs a mesh with triangles");
   const size_t nt = a.morph_targets().size();
-  if (nt > kMaxMorphTargets)
+  if (nt > FACE_MAX_MORPH_TARGETS)
     throw VulkanError("raster: the face has " + std::to_string(nt) + " morph targets; at most " +
-                      std::to_string(kMaxMorphTargets) + " are supported");
+                      std::to_string(FACE_MAX_MORPH_TARGETS) + " are supported");
   Face f;
   f.vertex_count = uint32_t(n);
   f.target_count = uint32_t(nt);
@@ -558,7 +554,7 @@ void Renderer::draw_face(int face, const Animation& a, int frame, const glm::mat
   draws_.push_back(dr);
 }
 
-void Renderer::draw_tongue(const model::TongueParams& p, int texture, const glm::mat4& clip_from_model,
+void Renderer::draw_tongue(const TongueParams& p, int texture, const glm::mat4& clip_from_model,
                            uint32_t object_id, const DrawStyle& style) {
   if (texture < 0 || texture >= int(textures_.size()))
     throw VulkanError("raster: draw_tongue needs a texture, got " + std::to_string(texture));
@@ -639,7 +635,7 @@ Frame Renderer::render(const glm::vec4& clear) {
     for (const Draw& dr : draws_) {
       const VkPipeline p = dr.kind == Kind::kFace     ? face_pipeline_
                            : dr.kind == Kind::kTongue ? tongue_pipeline_
-                           : (dr.pc.flags & kFlagAlphaCutout) ? pipeline_
+                           : (dr.pc.flags & RASTER_FLAG_ALPHA_CUTOUT) ? pipeline_
                                                               : opaque_pipeline_;
       if (p != bound) {
         vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_GRAPHICS, p);
@@ -767,7 +763,7 @@ Rgba8Image fullscreen_quad_reference(const Rgba8Image& tex, int width, int heigh
 std::vector<std::vector<glm::vec3>> evaluate_face_gpu(const vk::Context& ctx, const Animation& a,
                                                       const std::vector<int>& frames) {
   const size_t n = a.vertex_count(), nt = a.morph_targets().size();
-  if (nt > kMaxMorphTargets) throw VulkanError("raster: too many morph targets");
+  if (nt > FACE_MAX_MORPH_TARGETS) throw VulkanError("raster: too many morph targets");
   const uint32_t joints = uint32_t(a.joint_matrices(0).size());
   vk::Buffer morph(ctx, (nt + 1) * n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);
   vk::Buffer fr(ctx, frame_bytes(joints), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::Staging);

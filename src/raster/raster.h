@@ -30,7 +30,7 @@
 
 #include "core/image.h"
 #include "core/mesh.h"
-#include "model/tongue_model.h"
+#include "raster_config.h"  // PushConstants, RASTER_FLAG_*, TongueParams, face limits (shared with the GLSL)
 #include "vk/image.h"
 #include "vk/resources.h"
 
@@ -76,17 +76,6 @@ struct RendererOptions {
   VkFrontFace front_face = VK_FRONT_FACE_COUNTER_CLOCKWISE;
 };
 
-// The push-constant block of raster_mesh.vert/.frag (std430, 104 bytes).
-struct PushConstants {
-  float clip_from_model[16];
-  float colour[4];
-  float light[4];
-  uint32_t object_id;
-  uint32_t flags;
-};
-static_assert(sizeof(PushConstants) == 104);
-enum : uint32_t { kFlagUnlit = 1, kFlagTextured = 2, kFlagAlphaCutout = 4, kFlagDarkBackFaces = 8, kFlagOutsideCw = 16 };
-
 class Renderer {
  public:
   // Throws vk::VulkanError when the context's queue cannot do graphics or the
@@ -128,7 +117,7 @@ class Renderer {
   // (raster_tongue.vert, tongue_eval.glsl). clip_from_model maps the lower
   // teeth row space. At most kMaxTongueDraws per render().
   static constexpr int kMaxTongueDraws = 8;
-  void draw_tongue(const model::TongueParams& params, int texture, const glm::mat4& clip_from_model,
+  void draw_tongue(const TongueParams& params, int texture, const glm::mat4& clip_from_model,
                    uint32_t object_id, const DrawStyle& style);
 
   // Clears, runs the queued draws in order, reads back all attachments (one
