@@ -76,7 +76,7 @@ static bool has_instance_ext(const char* name) {
   return false;
 }
 
-static VkInstance make_instance(bool validation, bool debug_utils) {
+static Handle<VkInstance> make_instance(bool validation, bool debug_utils) {
   VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
   app.pApplicationName = "innermouth";
   app.apiVersion = VK_API_VERSION_1_2;
@@ -97,7 +97,7 @@ static VkInstance make_instance(bool validation, bool debug_utils) {
   if (r == VK_ERROR_INCOMPATIBLE_DRIVER)
     throw VulkanError("Vulkan: no Vulkan driver found (install mesa-vulkan-drivers for lavapipe)");
   IM_VK_CHECK(r);
-  return inst;
+  return Handle<VkInstance>(inst);
 }
 
 static const char* type_name(VkPhysicalDeviceType t) {
@@ -157,16 +157,10 @@ static DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
 }
 
 std::vector<DeviceInfo> list_devices() {
-  VkInstance inst = make_instance(false, false);
+  const Handle<VkInstance> inst = make_instance(false, false);
   std::vector<DeviceInfo> out;
-  try {
-    auto pds = physical_devices(inst);
-    for (uint32_t i = 0; i < pds.size(); ++i) out.push_back(describe(pds[i], i));
-  } catch (...) {
-    vkDestroyInstance(inst, nullptr);
-    throw;
-  }
-  vkDestroyInstance(inst, nullptr);
+  auto pds = physical_devices(inst.get());
+  for (uint32_t i = 0; i < pds.size(); ++i) out.push_back(describe(pds[i], i));
   return out;
 }
 
@@ -189,95 +183,77 @@ Context::Context(const ContextOptions& opt_in)
   if (opt.validation == Validation::Required && !debug_utils)
     throw VulkanError("Vulkan: VK_EXT_debug_utils is required with validation but not available");
   instance_ = make_instance(layer, debug_utils);
-  try {
-    if (debug_utils) {
-      msg_ = std::make_unique<MessengerState>();
-      msg_->errors = errors_;
-      msg_->last = last_error_;
-      msg_->quiet = opt.quiet;
-      VkDebugUtilsMessengerCreateInfoEXT mi{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
-      mi.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT;
-      mi.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
-                       VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
-      mi.pfnUserCallback = debug_cb;
-      mi.pUserData = msg_.get();
-      auto fn = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
-          vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
-      if (!fn) throw VulkanError("Vulkan: vkCreateDebugUtilsMessengerEXT not found");
-      IM_VK_CHECK(fn(instance_, &mi, nullptr, &messenger_));
-    }
-
-    auto pds = physical_devices(instance_);
-    if (pds.empty()) throw VulkanError("Vulkan: no physical device (install mesa-vulkan-drivers for lavapipe)");
-    int chosen = -1;
-    std::string reasons;
-    if (!opt.device.empty()) {
-      char* end = nullptr;
-      long idx = std::strtol(opt.device.c_str(), &end, 10);
-      bool numeric = end && *end == 0;
-      for (uint32_t i = 0; i < pds.size(); ++i) {
-        DeviceInfo d = describe(pds[i], i);
-        bool match = numeric ? long(i) == idx : lower(d.name).find(lower(opt.device)) != std::string::npos;
-        if (match && d.usable) { chosen = int(i); break; }
-        reasons += (reasons.empty() ? "" : ", ") + d.name + (d.usable ? "" : " (no compute queue)");
-      }
-      if (chosen < 0)
-        throw VulkanError("--device: no usable device matches '" + opt.device + "' (have: " + reasons + ")");
-    } else {
-      int best_rank = 99;
-      for (uint32_t i = 0; i < pds.size(); ++i) {
-        VkPhysicalDeviceProperties p;
-        vkGetPhysicalDeviceProperties(pds[i], &p);
-        if (compute_family(pds[i]) < 0 || p.apiVersion < VK_API_VERSION_1_1) continue;
-        int rank = type_rank(p.deviceType);
-        if (rank < best_rank) { best_rank = rank; chosen = int(i); }
-      }
-      if (chosen < 0) throw VulkanError("Vulkan: no device with a compute queue and Vulkan >= 1.1");
-    }
-    phys_ = pds[size_t(chosen)];
-    vkGetPhysicalDeviceProperties(phys_, &props_);
-    vkGetPhysicalDeviceMemoryProperties(phys_, &mem_);
-    family_ = uint32_t(compute_family(phys_));
-
-    float prio = 1.0f;
-    VkDeviceQueueCreateInfo qi{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
-    qi.queueFamilyIndex = family_;
-    qi.queueCount = 1;
-    qi.pQueuePriorities = &prio;
-    VkPhysicalDeviceFeatures feats{};
-    VkPhysicalDeviceFeatures have{};
-    vkGetPhysicalDeviceFeatures(phys_, &have);
-    feats.shaderInt64 = have.shaderInt64;
-    VkDeviceCreateInfo di{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
-    di.queueCreateInfoCount = 1;
-    di.pQueueCreateInfos = &qi;
-    di.pEnabledFeatures = &feats;
-    IM_VK_CHECK(vkCreateDevice(phys_, &di, nullptr, &device_));
-    vkGetDeviceQueue(device_, family_, 0, &queue_);
-  } catch (...) {
-    if (device_) vkDestroyDevice(device_, nullptr);
-    if (messenger_) {
-      auto fn = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
-          vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
-      if (fn) fn(instance_, messenger_, nullptr);
-    }
-    vkDestroyInstance(instance_, nullptr);
-    throw;
+  if (debug_utils) {
+    msg_ = std::make_unique<MessengerState>();
+    msg_->errors = errors_;
+    msg_->last = last_error_;
+    msg_->quiet = opt.quiet;
+    VkDebugUtilsMessengerCreateInfoEXT mi{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+    mi.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT;
+    mi.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+                     VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
+    mi.pfnUserCallback = debug_cb;
+    mi.pUserData = msg_.get();
+    auto fn = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(instance_.get(), "vkCreateDebugUtilsMessengerEXT"));
+    if (!fn) throw VulkanError("Vulkan: vkCreateDebugUtilsMessengerEXT not found");
+    VkDebugUtilsMessengerEXT m = VK_NULL_HANDLE;
+    IM_VK_CHECK(fn(instance_.get(), &mi, nullptr, &m));
+    messenger_ = Handle<VkDebugUtilsMessengerEXT>(instance_.get(), m);
   }
+
+  auto pds = physical_devices(instance_.get());
+  if (pds.empty()) throw VulkanError("Vulkan: no physical device (install mesa-vulkan-drivers for lavapipe)");
+  int chosen = -1;
+  std::string reasons;
+  if (!opt.device.empty()) {
+    char* end = nullptr;
+    long idx = std::strtol(opt.device.c_str(), &end, 10);
+    bool numeric = end && *end == 0;
+    for (uint32_t i = 0; i < pds.size(); ++i) {
+      DeviceInfo d = describe(pds[i], i);
+      bool match = numeric ? long(i) == idx : lower(d.name).find(lower(opt.device)) != std::string::npos;
+      if (match && d.usable) { chosen = int(i); break; }
+      reasons += (reasons.empty() ? "" : ", ") + d.name + (d.usable ? "" : " (no compute queue)");
+    }
+    if (chosen < 0)
+      throw VulkanError("--device: no usable device matches '" + opt.device + "' (have: " + reasons + ")");
+  } else {
+    int best_rank = 99;
+    for (uint32_t i = 0; i < pds.size(); ++i) {
+      VkPhysicalDeviceProperties p;
+      vkGetPhysicalDeviceProperties(pds[i], &p);
+      if (compute_family(pds[i]) < 0 || p.apiVersion < VK_API_VERSION_1_1) continue;
+      int rank = type_rank(p.deviceType);
+      if (rank < best_rank) { best_rank = rank; chosen = int(i); }
+    }
+    if (chosen < 0) throw VulkanError("Vulkan: no device with a compute queue and Vulkan >= 1.1");
+  }
+  phys_ = pds[size_t(chosen)];
+  vkGetPhysicalDeviceProperties(phys_, &props_);
+  vkGetPhysicalDeviceMemoryProperties(phys_, &mem_);
+  family_ = uint32_t(compute_family(phys_));
+
+  float prio = 1.0f;
+  VkDeviceQueueCreateInfo qi{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
+  qi.queueFamilyIndex = family_;
+  qi.queueCount = 1;
+  qi.pQueuePriorities = &prio;
+  VkPhysicalDeviceFeatures feats{};
+  VkPhysicalDeviceFeatures have{};
+  vkGetPhysicalDeviceFeatures(phys_, &have);
+  feats.shaderInt64 = have.shaderInt64;
+  VkDeviceCreateInfo di{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+  di.queueCreateInfoCount = 1;
+  di.pQueueCreateInfos = &qi;
+  di.pEnabledFeatures = &feats;
+  VkDevice device = VK_NULL_HANDLE;
+  IM_VK_CHECK(vkCreateDevice(phys_, &di, nullptr, &device));
+  device_ = Handle<VkDevice>(device);
+  vkGetDeviceQueue(device, family_, 0, &queue_);
 }
 
-Context::~Context() {
-  if (device_) {
-    vkDeviceWaitIdle(device_);
-    vkDestroyDevice(device_, nullptr);
-  }
-  if (messenger_) {
-    auto fn = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
-        vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
-    if (fn) fn(instance_, messenger_, nullptr);
-  }
-  if (instance_) vkDestroyInstance(instance_, nullptr);
-}
+Context::~Context() = default;
 
 uint32_t Context::memory_type(uint32_t bits, VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred) const {
   for (int pass = 0; pass < 2; ++pass) {

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "vk/handle.h"
+
 namespace im::vk {
 
 enum class Validation {
@@ -42,9 +44,9 @@ class Context {
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
 
-  VkInstance instance() const { return instance_; }
+  VkInstance instance() const { return instance_.get(); }
   VkPhysicalDevice physical() const { return phys_; }
-  VkDevice device() const { return device_; }
+  VkDevice device() const { return device_.get(); }
   VkQueue queue() const { return queue_; }
   uint32_t queue_family() const { return family_; }
   const VkPhysicalDeviceProperties& props() const { return props_; }
@@ -60,22 +62,24 @@ class Context {
   // properties among `type_bits`; throws VulkanError when none.
   uint32_t memory_type(uint32_t type_bits, VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred) const;
 
+ public:
+  struct MessengerState;
+
  private:
-  VkInstance instance_ = VK_NULL_HANDLE;
-  VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  // Destroyed bottom up: the device, the messenger, the instance, then the
+  // messenger's state.
+  std::shared_ptr<std::atomic<int>> errors_;
+  std::shared_ptr<std::string> last_error_;
+  std::unique_ptr<MessengerState> msg_;
+  Handle<VkInstance> instance_;
+  Handle<VkDebugUtilsMessengerEXT> messenger_;
+  Handle<VkDevice> device_;
   VkPhysicalDevice phys_ = VK_NULL_HANDLE;
-  VkDevice device_ = VK_NULL_HANDLE;
   VkQueue queue_ = VK_NULL_HANDLE;
   uint32_t family_ = 0;
   VkPhysicalDeviceProperties props_{};
   VkPhysicalDeviceMemoryProperties mem_{};
   bool validation_ = false;
- public:
-  struct MessengerState;
- private:
-  std::unique_ptr<MessengerState> msg_;
-  std::shared_ptr<std::atomic<int>> errors_;
-  std::shared_ptr<std::string> last_error_;
 };
 
 }  // namespace im::vk

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "vk/check.h"
+#include "vk/commands.h"
 #include "vk/context.h"
 #include "vk/resources.h"
 
@@ -69,42 +70,6 @@ void record_transition(VkCommandBuffer cmd, VkImage image, VkFormat format, VkIm
                        nullptr, 1, &b);
 }
 
-void submit_once(const Context& ctx, const std::function<void(VkCommandBuffer)>& record) {
-  VkDevice d = ctx.device();
-  VkCommandPool pool = VK_NULL_HANDLE;
-  VkFence fence = VK_NULL_HANDLE;
-  VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
-  pi.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
-  pi.queueFamilyIndex = ctx.queue_family();
-  IM_VK_CHECK(vkCreateCommandPool(d, &pi, nullptr, &pool));
-  try {
-    VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-    ai.commandPool = pool;
-    ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-    ai.commandBufferCount = 1;
-    VkCommandBuffer cmd = VK_NULL_HANDLE;
-    IM_VK_CHECK(vkAllocateCommandBuffers(d, &ai, &cmd));
-    VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
-    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-    IM_VK_CHECK(vkBeginCommandBuffer(cmd, &bi));
-    record(cmd);
-    IM_VK_CHECK(vkEndCommandBuffer(cmd));
-    VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-    IM_VK_CHECK(vkCreateFence(d, &fi, nullptr, &fence));
-    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-    si.commandBufferCount = 1;
-    si.pCommandBuffers = &cmd;
-    IM_VK_CHECK(vkQueueSubmit(ctx.queue(), 1, &si, fence));
-    IM_VK_CHECK(vkWaitForFences(d, 1, &fence, VK_TRUE, UINT64_MAX));
-  } catch (...) {
-    if (fence) vkDestroyFence(d, fence, nullptr);
-    vkDestroyCommandPool(d, pool, nullptr);
-    throw;
-  }
-  vkDestroyFence(d, fence, nullptr);
-  vkDestroyCommandPool(d, pool, nullptr);
-}
-
 static VkFormatFeatureFlags features_for(VkImageUsageFlags usage) {
   VkFormatFeatureFlags f = VK_FORMAT_FEATURE_TRANSFER_SRC_BIT | VK_FORMAT_FEATURE_TRANSFER_DST_BIT;
   if (usage & VK_IMAGE_USAGE_SAMPLED_BIT) f |= VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT;
@@ -115,7 +80,8 @@ static VkFormatFeatureFlags features_for(VkImageUsageFlags usage) {
 }
 
 Image::Image(const Context& ctx, uint32_t width, uint32_t height, VkFormat format, VkImageUsageFlags usage)
-    : device_(ctx.device()), format_(format), width_(width), height_(height) {
+    : format_(format), width_(width), height_(height) {
+  VkDevice d = ctx.device();
   if (width == 0 || height == 0) throw VulkanError("Vulkan: vk::Image of size 0");
   const auto& lim = ctx.props().limits;
   if (width > lim.maxImageDimension2D || height > lim.maxImageDimension2D)
@@ -139,65 +105,48 @@ Image::Image(const Context& ctx, uint32_t width, uint32_t height, VkFormat forma
   ii.usage = usage;
   ii.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   ii.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-  IM_VK_CHECK(vkCreateImage(device_, &ii, nullptr, &image_));
-  try {
-    VkMemoryRequirements req;
-    vkGetImageMemoryRequirements(device_, image_, &req);
-    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    ai.allocationSize = req.size;
-    ai.memoryTypeIndex = ctx.memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, 0);
-    IM_VK_CHECK(vkAllocateMemory(device_, &ai, nullptr, &memory_));
-    IM_VK_CHECK(vkBindImageMemory(device_, image_, memory_, 0));
-    VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-    vi.image = image_;
-    vi.viewType = VK_IMAGE_VIEW_TYPE_2D;
-    vi.format = format;
-    vi.subresourceRange = {view_aspect(format), 0, 1, 0, 1};
-    IM_VK_CHECK(vkCreateImageView(device_, &vi, nullptr, &view_));
-  } catch (...) {
-    reset();
-    throw;
-  }
+  // A throw below leaves nothing behind: each member is a Handle.
+  image_ = IM_VK_CREATE(vkCreateImage, d, ii);
+  VkMemoryRequirements req;
+  vkGetImageMemoryRequirements(d, image_.get(), &req);
+  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  ai.allocationSize = req.size;
+  ai.memoryTypeIndex = ctx.memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, 0);
+  memory_ = IM_VK_CREATE(vkAllocateMemory, d, ai);
+  IM_VK_CHECK(vkBindImageMemory(d, image_.get(), memory_.get(), 0));
+  VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+  vi.image = image_.get();
+  vi.viewType = VK_IMAGE_VIEW_TYPE_2D;
+  vi.format = format;
+  vi.subresourceRange = {view_aspect(format), 0, 1, 0, 1};
+  view_ = IM_VK_CREATE(vkCreateImageView, d, vi);
 }
 
 Image& Image::operator=(Image&& o) noexcept {
   if (this != &o) {
-    reset();
-    std::swap(device_, o.device_);
-    std::swap(image_, o.image_);
-    std::swap(view_, o.view_);
-    std::swap(memory_, o.memory_);
-    std::swap(format_, o.format_);
-    std::swap(width_, o.width_);
-    std::swap(height_, o.height_);
-    std::swap(layout_, o.layout_);
+    view_ = std::move(o.view_);  // view, image, memory: children first
+    image_ = std::move(o.image_);
+    memory_ = std::move(o.memory_);
+    format_ = std::exchange(o.format_, VK_FORMAT_UNDEFINED);
+    width_ = std::exchange(o.width_, 0);
+    height_ = std::exchange(o.height_, 0);
+    layout_ = std::exchange(o.layout_, VK_IMAGE_LAYOUT_UNDEFINED);
   }
   return *this;
-}
-
-void Image::reset() {
-  if (view_) vkDestroyImageView(device_, view_, nullptr);
-  if (image_) vkDestroyImage(device_, image_, nullptr);
-  if (memory_) vkFreeMemory(device_, memory_, nullptr);
-  view_ = VK_NULL_HANDLE;
-  image_ = VK_NULL_HANDLE;
-  memory_ = VK_NULL_HANDLE;
-  width_ = height_ = 0;
-  layout_ = VK_IMAGE_LAYOUT_UNDEFINED;
 }
 
 void Image::record_copy_to(VkCommandBuffer cmd, const Buffer& dst) const {
   VkBufferImageCopy c{};
   c.imageSubresource = {copy_aspect(format_), 0, 0, 1};
   c.imageExtent = {width_, height_, 1};
-  vkCmdCopyImageToBuffer(cmd, image_, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, dst.handle(), 1, &c);
+  vkCmdCopyImageToBuffer(cmd, image_.get(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, dst.handle(), 1, &c);
 }
 
 void Image::record_copy_from(VkCommandBuffer cmd, const Buffer& src) const {
   VkBufferImageCopy c{};
   c.imageSubresource = {copy_aspect(format_), 0, 0, 1};
   c.imageExtent = {width_, height_, 1};
-  vkCmdCopyBufferToImage(cmd, src.handle(), image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &c);
+  vkCmdCopyBufferToImage(cmd, src.handle(), image_.get(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &c);
 }
 
 void Image::upload(const Context& ctx, const void* data, size_t bytes, VkImageLayout final_layout) {
@@ -209,9 +158,9 @@ void Image::upload(const Context& ctx, const void* data, size_t bytes, VkImageLa
   std::memcpy(staging.mapped(), data, bytes);
   submit_once(ctx, [&](VkCommandBuffer cmd) {
     // UNDEFINED as the old layout: the whole image is overwritten.
-    record_transition(cmd, image_, format_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
+    record_transition(cmd, image_.get(), format_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
     record_copy_from(cmd, staging);
-    record_transition(cmd, image_, format_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, final_layout);
+    record_transition(cmd, image_.get(), format_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, final_layout);
   });
   layout_ = final_layout;
 }
@@ -224,22 +173,18 @@ std::vector<uint8_t> Image::download(const Context& ctx) {
   const VkImageLayout back = layout_;
   submit_once(ctx, [&](VkCommandBuffer cmd) {
     if (back != VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL)
-      record_transition(cmd, image_, format_, back, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+      record_transition(cmd, image_.get(), format_, back, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
     record_copy_to(cmd, staging);
-    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0,
-                         nullptr);
+    record_host_read_barrier(cmd);
     if (back != VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL)
-      record_transition(cmd, image_, format_, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, back);
+      record_transition(cmd, image_.get(), format_, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, back);
   });
   std::vector<uint8_t> out(bytes);
   std::memcpy(out.data(), staging.mapped(), bytes);
   return out;
 }
 
-Sampler::Sampler(const Context& ctx) : device_(ctx.device()) {
+Sampler::Sampler(const Context& ctx) {
   VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
   si.magFilter = VK_FILTER_LINEAR;
   si.minFilter = VK_FILTER_LINEAR;
@@ -250,21 +195,7 @@ Sampler::Sampler(const Context& ctx) : device_(ctx.device()) {
   si.minLod = 0.0f;
   si.maxLod = 0.0f;
   si.unnormalizedCoordinates = VK_FALSE;
-  IM_VK_CHECK(vkCreateSampler(device_, &si, nullptr, &sampler_));
-}
-
-Sampler& Sampler::operator=(Sampler&& o) noexcept {
-  if (this != &o) {
-    reset();
-    std::swap(device_, o.device_);
-    std::swap(sampler_, o.sampler_);
-  }
-  return *this;
-}
-
-void Sampler::reset() {
-  if (sampler_) vkDestroySampler(device_, sampler_, nullptr);
-  sampler_ = VK_NULL_HANDLE;
+  sampler_ = IM_VK_CREATE(vkCreateSampler, ctx.device(), si);
 }
 
 }  // namespace im::vk

@@ -7,9 +7,10 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <functional>
 #include <utility>
 #include <vector>
+
+#include "vk/handle.h"
 
 namespace im::vk {
 
@@ -31,23 +32,17 @@ VkImageAspectFlags copy_aspect(VkFormat format);
 // all-commands barrier (correct for any earlier/later use; not the fastest).
 void record_transition(VkCommandBuffer cmd, VkImage image, VkFormat format, VkImageLayout from, VkImageLayout to);
 
-// Records, submits and waits for one command buffer on the context's queue.
-void submit_once(const Context& ctx, const std::function<void(VkCommandBuffer)>& record);
-
 class Image {
  public:
   Image() = default;
   // `usage` gets TRANSFER_SRC|TRANSFER_DST added. Throws VulkanError when
   // the format does not support the usage with optimal tiling.
   Image(const Context& ctx, uint32_t width, uint32_t height, VkFormat format, VkImageUsageFlags usage);
-  ~Image() { reset(); }
   Image(Image&& o) noexcept { *this = std::move(o); }
   Image& operator=(Image&& o) noexcept;
-  Image(const Image&) = delete;
-  Image& operator=(const Image&) = delete;
 
-  VkImage handle() const { return image_; }
-  VkImageView view() const { return view_; }
+  VkImage handle() const { return image_.get(); }
+  VkImageView view() const { return view_.get(); }
   VkFormat format() const { return format_; }
   uint32_t width() const { return width_; }
   uint32_t height() const { return height_; }
@@ -57,8 +52,8 @@ class Image {
   // date; code that records its own transitions must call set_layout).
   VkImageLayout layout() const { return layout_; }
   void set_layout(VkImageLayout l) { layout_ = l; }
-  explicit operator bool() const { return image_ != VK_NULL_HANDLE; }
-  void reset();
+  explicit operator bool() const { return bool(image_); }
+  void reset() { *this = Image(); }
 
   // Copies `bytes` (must equal host_bytes(), rows packed top to bottom) into
   // the image and leaves it in `final_layout`. Submits and waits.
@@ -74,10 +69,10 @@ class Image {
   void record_copy_from(VkCommandBuffer cmd, const Buffer& src) const;
 
  private:
-  VkDevice device_ = VK_NULL_HANDLE;
-  VkImage image_ = VK_NULL_HANDLE;
-  VkImageView view_ = VK_NULL_HANDLE;
-  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  // In creation order: destroyed view, image, memory.
+  Handle<VkDeviceMemory> memory_;
+  Handle<VkImage> image_;
+  Handle<VkImageView> view_;
   VkFormat format_ = VK_FORMAT_UNDEFINED;
   uint32_t width_ = 0, height_ = 0;
   VkImageLayout layout_ = VK_IMAGE_LAYOUT_UNDEFINED;
@@ -88,17 +83,11 @@ class Sampler {
  public:
   Sampler() = default;
   explicit Sampler(const Context& ctx);
-  ~Sampler() { reset(); }
-  Sampler(Sampler&& o) noexcept { *this = std::move(o); }
-  Sampler& operator=(Sampler&& o) noexcept;
-  Sampler(const Sampler&) = delete;
-  Sampler& operator=(const Sampler&) = delete;
-  VkSampler handle() const { return sampler_; }
-  void reset();
+  VkSampler handle() const { return sampler_.get(); }
+  void reset() { sampler_.reset(); }
 
  private:
-  VkDevice device_ = VK_NULL_HANDLE;
-  VkSampler sampler_ = VK_NULL_HANDLE;
+  Handle<VkSampler> sampler_;
 };
 
 }  // namespace im::vk

@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "vk/commands.h"
+#include "vk/descriptors.h"
 #include "vk/resources.h"
 
 namespace im::vk {
@@ -37,9 +39,6 @@ struct Binding {
 class Recorder {
  public:
   explicit Recorder(const Context& ctx, uint32_t max_timestamps = 64);
-  ~Recorder();
-  Recorder(const Recorder&) = delete;
-  Recorder& operator=(const Recorder&) = delete;
 
   // Copies `bytes` from `src` now into a staging buffer; the copy into `dst`
   // at `dst_offset` happens in order with the other recorded work.
@@ -61,24 +60,20 @@ class Recorder {
     std::string label;
     double ms;
   };
-  // GPU time per marked stage of the last submit (empty when the device has
-  // no timestamp support on this queue).
+  // GPU time per marked stage of the last submit (empty when
+  // max_timestamps is 0).
   const std::vector<Stage>& stages() const { return stages_; }
   double gpu_ms_total() const;
 
  private:
-  void begin();
+  // The command buffer, begun on first use after a submit.
+  VkCommandBuffer cmd();
   void barrier();
-  void reset_pools();
 
   const Context& ctx_;
-  VkCommandPool pool_ = VK_NULL_HANDLE;
-  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
-  VkFence fence_ = VK_NULL_HANDLE;
-  VkQueryPool queries_ = VK_NULL_HANDLE;
   uint32_t max_ts_ = 0;
-  std::vector<VkDescriptorPool> desc_pools_;
-  uint32_t sets_in_pool_ = 0;
+  CommandContext cc_;          // max_ts_ + 1 timestamp slots (the last closes the last stage)
+  DescriptorAllocator sets_;   // one set a dispatch, freed after each submit
   std::vector<Buffer> staging_;
   struct PendingDownload {
     size_t staging;
@@ -88,7 +83,6 @@ class Recorder {
   std::vector<PendingDownload> downloads_;
   std::vector<std::string> labels_;
   std::vector<Stage> stages_;
-  bool recording_ = false;
 };
 
 }  // namespace im::vk

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <utility>
 
+#include "vk/handle.h"
+
 namespace im::vk {
 
 class Context;
@@ -21,24 +23,20 @@ class Buffer {
   Buffer() = default;
   // `usage` gets TRANSFER_SRC|TRANSFER_DST added. Size 0 is rounded up to 4.
   Buffer(const Context& ctx, size_t size, VkBufferUsageFlags usage, MemoryUse use = MemoryUse::Device);
-  ~Buffer() { reset(); }
   Buffer(Buffer&& o) noexcept { *this = std::move(o); }
   Buffer& operator=(Buffer&& o) noexcept;
-  Buffer(const Buffer&) = delete;
-  Buffer& operator=(const Buffer&) = delete;
 
-  VkBuffer handle() const { return buffer_; }
+  VkBuffer handle() const { return buffer_.get(); }
   size_t size() const { return size_; }
   // Host pointer when the memory is host-visible (always for Staging; for
   // Device on unified-memory devices such as lavapipe), else nullptr.
   void* mapped() const { return mapped_; }
-  explicit operator bool() const { return buffer_ != VK_NULL_HANDLE; }
-  void reset();
+  explicit operator bool() const { return bool(buffer_); }
+  void reset() { *this = Buffer(); }
 
  private:
-  VkDevice device_ = VK_NULL_HANDLE;
-  VkBuffer buffer_ = VK_NULL_HANDLE;
-  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  Handle<VkDeviceMemory> memory_;  // before buffer_: destroyed after it
+  Handle<VkBuffer> buffer_;
   void* mapped_ = nullptr;
   size_t size_ = 0;
 };
@@ -50,17 +48,11 @@ class BufferView {
  public:
   BufferView() = default;
   BufferView(const Context& ctx, const Buffer& buf, VkFormat format, size_t offset, size_t bytes);
-  ~BufferView() { reset(); }
-  BufferView(BufferView&& o) noexcept { *this = std::move(o); }
-  BufferView& operator=(BufferView&& o) noexcept;
-  BufferView(const BufferView&) = delete;
-  BufferView& operator=(const BufferView&) = delete;
-  VkBufferView handle() const { return view_; }
-  void reset();
+  VkBufferView handle() const { return view_.get(); }
+  void reset() { view_.reset(); }
 
  private:
-  VkDevice device_ = VK_NULL_HANDLE;
-  VkBufferView view_ = VK_NULL_HANDLE;
+  Handle<VkBufferView> view_;
 };
 
 }  // namespace im::vk
