@@ -1,9 +1,10 @@
 // Offscreen raster pass on Vulkan graphics pipelines (issue 5 item 4): one
 // classic VkRenderPass with three attachments, colour R8G8B8A8_UNORM, object
-// id R32_UINT and depth (D32_SFLOAT or the first supported depth format).
-// Four pipelines share one layout (set 0: the base-colour texture, linear
-// clamp-to-edge; set 1: two storage buffers; per-draw push constants:
-// clip-from-model, colour, headlight, object id, flags):
+// id R32_UINT and depth (D32_SFLOAT or the first supported depth format)
+// (raster/attachments.h). Four pipelines share one layout (set 0: the
+// base-colour texture, linear clamp-to-edge; set 1: two storage buffers;
+// per-draw push constants: clip-from-model, colour, headlight, object id,
+// flags, shaders/raster_config.h) (raster/pipelines.h):
 //   meshes   raster_mesh.vert + raster_mesh.frag (may discard: alpha cutout)
 //            or raster_opaque.frag (no discard: early depth test);
 //   the face raster_face.vert (morph targets + skinning, face_eval.glsl) +
@@ -30,7 +31,12 @@
 
 #include "core/image.h"
 #include "core/mesh.h"
+#include "raster/attachments.h"
+#include "raster/face_buffers.h"
+#include "raster/pipelines.h"
 #include "raster_config.h"  // PushConstants, RASTER_FLAG_*, TongueParams, face limits (shared with the GLSL)
+#include "vk/commands.h"
+#include "vk/descriptors.h"
 #include "vk/image.h"
 #include "vk/resources.h"
 
@@ -81,13 +87,12 @@ class Renderer {
   // Throws vk::VulkanError when the context's queue cannot do graphics or the
   // formats are unsupported.
   Renderer(const vk::Context& ctx, int width, int height, const RendererOptions& opt = {});
-  ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
   int width() const { return width_; }
   int height() const { return height_; }
-  VkFormat depth_format() const { return depth_format_; }
+  VkFormat depth_format() const { return target_.depth_format(); }
 
   // Uploads an RGBA8 texture (now) and returns its index for draw().
   int add_texture(const Rgba8Image& image);
@@ -136,58 +141,36 @@ class Renderer {
     int tongue = -1;    // kTongue: slot in the tongue parameter buffer
   };
   struct Face {
-    vk::Buffer morph, attrs, indices, frame;  // frame: counts, weights, joints (host-visible)
-    uint32_t vertex_count = 0, index_count = 0, target_count = 0, joint_count = 0;
-    bool skinned = false;
+    FaceBuffers gpu;
     int texture = -1;
     VkDescriptorSet set = VK_NULL_HANDLE;  // set 1: morph + frame
     bool drawn = false;                    // in the current render()
-    const Animation* source = nullptr;     // the animation uploaded (draw_face must pass the same object)
   };
   struct Texture {
     vk::Image image;
     VkDescriptorSet set;
   };
-  void destroy();
-  VkPipeline create_pipeline(const RendererOptions& opt, VkShaderModule vert, VkShaderModule frag,
-                             const VkPipelineVertexInputStateCreateInfo& vi);
-  VkDescriptorSet allocate_storage_set(VkBuffer b0, VkDeviceSize off0, VkDeviceSize size0, VkBuffer b1,
-                                       VkDeviceSize off1, VkDeviceSize size1);
-  VkDescriptorSet allocate_set(VkImageView view);
+  VkDescriptorSet texture_set(VkImageView view);
+  VkDescriptorSet storage_set(VkBuffer b0, VkDeviceSize off0, VkDeviceSize size0, VkBuffer b1, VkDeviceSize off1,
+                              VkDeviceSize size1);
   void ensure_buffers(size_t vertex_bytes, size_t index_bytes);
 
+  // The members own every Vulkan object; nothing is in flight between calls
+  // (render() waits), so the reverse member order destroys them safely.
   const vk::Context& ctx_;
   int width_, height_;
-  VkFormat depth_format_ = VK_FORMAT_UNDEFINED;
-  vk::Image colour_, ids_, depth_;
-  vk::Buffer colour_read_, ids_read_, depth_read_;
+  Attachments target_;
+  Pipelines pipelines_;
   vk::Sampler sampler_;
-  VkRenderPass pass_ = VK_NULL_HANDLE;
-  VkFramebuffer framebuffer_ = VK_NULL_HANDLE;
-  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
-  VkPipelineLayout layout_ = VK_NULL_HANDLE;
-  VkShaderModule vert_ = VK_NULL_HANDLE, frag_ = VK_NULL_HANDLE;
-  VkShaderModule face_vert_ = VK_NULL_HANDLE, tongue_vert_ = VK_NULL_HANDLE, opaque_frag_ = VK_NULL_HANDLE;
-  // pipeline_: meshes that may discard (alpha cutout); opaque_pipeline_: the rest.
-  VkPipeline pipeline_ = VK_NULL_HANDLE, opaque_pipeline_ = VK_NULL_HANDLE, face_pipeline_ = VK_NULL_HANDLE,
-             tongue_pipeline_ = VK_NULL_HANDLE;
-  VkDescriptorSetLayout storage_layout_ = VK_NULL_HANDLE;  // set 1: two storage buffers (vertex stage)
-  VkDescriptorPool storage_pool_ = VK_NULL_HANDLE;
-  uint32_t storage_sets_ = 0;
+  vk::DescriptorAllocator sets_;  // texture sets (set 0) and storage sets (set 1)
+  vk::CommandContext cc_;         // 3 timestamps: start, after the copies, after the pass
+  std::vector<Texture> textures_;
+  vk::Image white_;  // bound for untextured draws
+  VkDescriptorSet white_set_ = VK_NULL_HANDLE;
   std::vector<Face> faces_;
   vk::Buffer tongue_params_;  // kMaxTongueDraws slots of kTongueSlot bytes
   std::vector<VkDescriptorSet> tongue_sets_;
   int tongue_draws_ = 0;
-  RendererOptions opt_;
-  std::vector<VkDescriptorPool> pools_;
-  uint32_t sets_in_pool_ = 0;
-  VkCommandPool cmd_pool_ = VK_NULL_HANDLE;
-  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
-  VkFence fence_ = VK_NULL_HANDLE;
-  VkQueryPool queries_ = VK_NULL_HANDLE;
-  std::vector<Texture> textures_;
-  vk::Image white_;  // bound for untextured draws
-  VkDescriptorSet white_set_ = VK_NULL_HANDLE;
   vk::Buffer vertex_buf_, index_buf_;
   std::vector<float> vertices_;  // 5 floats a vertex: x y z u v
   std::vector<uint32_t> indices_;

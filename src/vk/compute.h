@@ -6,14 +6,16 @@
 #include <string>
 #include <vector>
 
+#include "vk/handle.h"
+
 namespace im::vk {
 
 class Context;
 
 // A shader module from the embedded SPIR-V named `shader` ("patch_search.comp",
 // "raster_mesh.vert"). Throws VulkanError when no shader of that name was
-// built. The caller destroys it.
-VkShaderModule make_shader_module(VkDevice device, const std::string& shader);
+// built.
+Handle<VkShaderModule> make_shader_module(VkDevice device, const std::string& shader);
 
 class Kernel {
  public:
@@ -22,26 +24,22 @@ class Kernel {
   // block (0 for none). `spec`: values of specialization constants 0..k-1.
   Kernel(const Context& ctx, const std::string& shader, std::vector<VkDescriptorType> bindings,
          uint32_t push_bytes, std::vector<uint32_t> spec = {});
-  ~Kernel();
-  Kernel(const Kernel&) = delete;
-  Kernel& operator=(const Kernel&) = delete;
 
-  VkPipeline pipeline() const { return pipeline_; }
-  VkPipelineLayout layout() const { return layout_; }
-  VkDescriptorSetLayout set_layout() const { return set_layout_; }
+  VkPipeline pipeline() const { return pipeline_.get(); }
+  VkPipelineLayout layout() const { return layout_.get(); }
+  VkDescriptorSetLayout set_layout() const { return set_layout_.get(); }
   const std::vector<VkDescriptorType>& bindings() const { return bindings_; }
   uint32_t push_bytes() const { return push_bytes_; }
   const std::string& name() const { return name_; }
 
  private:
-  VkDevice device_ = VK_NULL_HANDLE;
   std::string name_;
   std::vector<VkDescriptorType> bindings_;
   uint32_t push_bytes_ = 0;
-  VkShaderModule module_ = VK_NULL_HANDLE;
-  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
-  VkPipelineLayout layout_ = VK_NULL_HANDLE;
-  VkPipeline pipeline_ = VK_NULL_HANDLE;
+  Handle<VkShaderModule> module_;
+  Handle<VkDescriptorSetLayout> set_layout_;
+  Handle<VkPipelineLayout> layout_;
+  Handle<VkPipeline> pipeline_;
 };
 
 }  // namespace im::vk
