@@ -51,6 +51,49 @@ TEST(VkLayer, UnknownDeviceNameIsAClearError) {
   }
 }
 
+// The selection predicate on hand-made devices: each lacking device is
+// refused with the need it lacks named; a suitable one gets the family that
+// has graphics, compute and timestamps.
+TEST(VkDeviceSelection, NamesTheNeedADeviceLacks) {
+  VkPhysicalDeviceProperties p{};
+  p.apiVersion = VK_API_VERSION_1_2;
+  p.limits.timestampPeriod = 1.0f;
+  auto family = [](VkQueueFlags flags, uint32_t timestamp_bits) {
+    VkQueueFamilyProperties q{};
+    q.queueFlags = flags;
+    q.queueCount = 1;
+    q.timestampValidBits = timestamp_bits;
+    return q;
+  };
+  const VkQueueFlags gc = VK_QUEUE_GRAPHICS_BIT | VK_QUEUE_COMPUTE_BIT;
+
+  const vk::DeviceFit good =
+      vk::check_device(p, {family(VK_QUEUE_TRANSFER_BIT, 64), family(gc, 0), family(gc | VK_QUEUE_TRANSFER_BIT, 64)});
+  EXPECT_TRUE(good.usable());
+  EXPECT_EQ(good.missing, "");
+  EXPECT_EQ(good.queue_family, 2) << "the first family with graphics, compute and timestamps";
+
+  const vk::DeviceFit compute_only = vk::check_device(p, {family(VK_QUEUE_COMPUTE_BIT, 64), family(VK_QUEUE_GRAPHICS_BIT, 64)});
+  EXPECT_FALSE(compute_only.usable());
+  EXPECT_EQ(compute_only.queue_family, -1);
+  EXPECT_NE(compute_only.missing.find("graphics and compute"), std::string::npos) << compute_only.missing;
+
+  const vk::DeviceFit untimed = vk::check_device(p, {family(gc, 0)});
+  EXPECT_FALSE(untimed.usable());
+  EXPECT_NE(untimed.missing.find("timestamps"), std::string::npos) << untimed.missing;
+  EXPECT_EQ(untimed.missing.find("graphics and compute"), std::string::npos) << untimed.missing;
+
+  VkPhysicalDeviceProperties old = p;
+  old.apiVersion = VK_API_VERSION_1_0;
+  const vk::DeviceFit v10 = vk::check_device(old, {});
+  EXPECT_NE(v10.missing.find("Vulkan >= 1.1 (has 1.0)"), std::string::npos) << v10.missing;
+  EXPECT_NE(v10.missing.find("graphics and compute"), std::string::npos) << "every lacking need is named";
+}
+
+TEST(VkDeviceSelection, ListedDevicesSayWhatTheyLack) {
+  for (const vk::DeviceInfo& d : vk::list_devices()) EXPECT_EQ(d.usable, d.missing.empty()) << d.name << ": " << d.missing;
+}
+
 class VkRecorderTest : public test::VkTest {};
 
 TEST_F(VkRecorderTest, UploadFillDownloadAndTimestamps) {

@@ -37,23 +37,8 @@ static uint32_t checked_size(int v) {
   return uint32_t(v);
 }
 
-static void require_graphics_queue(const vk::Context& ctx) {
-  uint32_t n = 0;
-  vkGetPhysicalDeviceQueueFamilyProperties(ctx.physical(), &n, nullptr);
-  std::vector<VkQueueFamilyProperties> q(n);
-  vkGetPhysicalDeviceQueueFamilyProperties(ctx.physical(), &n, q.data());
-  if (ctx.queue_family() >= n || !(q[ctx.queue_family()].queueFlags & VK_QUEUE_GRAPHICS_BIT))
-    throw VulkanError("raster: the device's queue (family " + std::to_string(ctx.queue_family()) +
-                      ") does not support graphics");
-}
-
-static const vk::Context& with_graphics(const vk::Context& ctx) {
-  require_graphics_queue(ctx);
-  return ctx;
-}
-
 Renderer::Renderer(const vk::Context& ctx, int width, int height, const RendererOptions& opt)
-    : ctx_(with_graphics(ctx)),
+    : ctx_(ctx),
       width_(width),
       height_(height),
       target_(ctx, checked_size(width), checked_size(height)),

@@ -73,7 +73,7 @@ struct Frame {
   Rgba8Image colour;
   std::vector<uint32_t> ids;  // width * height, row-major from the top; 0 = nothing drawn
   std::vector<float> depth;   // width * height, in [0, 1]; 1 = cleared
-  double gpu_ms = -1;         // render pass + read-back copies, from timestamps (-1 when unsupported)
+  double gpu_ms = -1;         // render pass + read-back copies, from timestamps
   double pass_ms = -1;        // the render pass alone (the rest of gpu_ms is the copies)
 };
 
@@ -84,8 +84,9 @@ struct RendererOptions {
 
 class Renderer {
  public:
-  // Throws vk::VulkanError when the context's queue cannot do graphics or the
-  // formats are unsupported.
+  // The context's queue does graphics and has timestamps (vk::check_device).
+  // Throws vk::VulkanError when the size is not positive or the formats are
+  // unsupported.
   Renderer(const vk::Context& ctx, int width, int height, const RendererOptions& opt = {});
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;

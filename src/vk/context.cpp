@@ -120,18 +120,36 @@ static int type_rank(VkPhysicalDeviceType t) {
   }
 }
 
-static int compute_family(VkPhysicalDevice pd) {
+DeviceFit check_device(const VkPhysicalDeviceProperties& p, const std::vector<VkQueueFamilyProperties>& q) {
+  const VkQueueFlags need = VK_QUEUE_GRAPHICS_BIT | VK_QUEUE_COMPUTE_BIT;
+  int both = -1, timed = -1;
+  for (size_t i = 0; i < q.size(); ++i)
+    if ((q[i].queueFlags & need) == need && q[i].queueCount > 0) {
+      if (both < 0) both = int(i);
+      if (timed < 0 && q[i].timestampValidBits != 0) timed = int(i);
+    }
+  std::vector<std::string> lacks;
+  if (p.apiVersion < VK_API_VERSION_1_1)
+    lacks.push_back("Vulkan >= 1.1 (has " + std::to_string(VK_API_VERSION_MAJOR(p.apiVersion)) + "." +
+                    std::to_string(VK_API_VERSION_MINOR(p.apiVersion)) + ")");
+  if (both < 0)
+    lacks.push_back("a queue family with graphics and compute");
+  else if (timed < 0 || p.limits.timestampPeriod <= 0.0f)
+    lacks.push_back("timestamps on its graphics+compute queue");
+  DeviceFit fit;
+  for (const std::string& l : lacks) fit.missing += (fit.missing.empty() ? "" : ", ") + l;
+  if (fit.missing.empty()) fit.queue_family = timed;
+  return fit;
+}
+
+static DeviceFit check_device(VkPhysicalDevice pd) {
+  VkPhysicalDeviceProperties p;
+  vkGetPhysicalDeviceProperties(pd, &p);
   uint32_t n = 0;
   vkGetPhysicalDeviceQueueFamilyProperties(pd, &n, nullptr);
   std::vector<VkQueueFamilyProperties> q(n);
   vkGetPhysicalDeviceQueueFamilyProperties(pd, &n, q.data());
-  int best = -1;
-  for (uint32_t i = 0; i < n; ++i)
-    if (q[i].queueFlags & VK_QUEUE_COMPUTE_BIT) {
-      // Prefer a family with timestamps.
-      if (best < 0 || (q[best].timestampValidBits == 0 && q[i].timestampValidBits != 0)) best = int(i);
-    }
-  return best;
+  return check_device(p, q);
 }
 
 static std::vector<VkPhysicalDevice> physical_devices(VkInstance inst) {
@@ -145,7 +163,8 @@ static std::vector<VkPhysicalDevice> physical_devices(VkInstance inst) {
 static DeviceInfo describe(VkPhysicalDevice pd, uint32_t index) {
   VkPhysicalDeviceProperties p;
   vkGetPhysicalDeviceProperties(pd, &p);
-  DeviceInfo d{index, p.deviceName, type_name(p.deviceType), p.apiVersion, "", compute_family(pd) >= 0};
+  const DeviceFit fit = check_device(pd);
+  DeviceInfo d{index, p.deviceName, type_name(p.deviceType), p.apiVersion, "", fit.usable(), fit.missing};
   if (p.apiVersion >= VK_API_VERSION_1_2) {
     VkPhysicalDeviceVulkan12Properties p12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_PROPERTIES};
     VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
@@ -204,35 +223,44 @@ Context::Context(const ContextOptions& opt_in)
 
   auto pds = physical_devices(instance_.get());
   if (pds.empty()) throw VulkanError("Vulkan: no physical device (install mesa-vulkan-drivers for lavapipe)");
+  // Every device with what it lacks: "NAME" or "NAME (lacks ...)".
+  std::vector<DeviceInfo> infos;
+  std::string devices;
+  for (uint32_t i = 0; i < pds.size(); ++i) {
+    infos.push_back(describe(pds[i], i));
+    const DeviceInfo& d = infos.back();
+    devices += (devices.empty() ? "" : ", ") + d.name + (d.usable ? "" : " (lacks " + d.missing + ")");
+  }
   int chosen = -1;
-  std::string reasons;
   if (!opt.device.empty()) {
     char* end = nullptr;
     long idx = std::strtol(opt.device.c_str(), &end, 10);
     bool numeric = end && *end == 0;
-    for (uint32_t i = 0; i < pds.size(); ++i) {
-      DeviceInfo d = describe(pds[i], i);
-      bool match = numeric ? long(i) == idx : lower(d.name).find(lower(opt.device)) != std::string::npos;
-      if (match && d.usable) { chosen = int(i); break; }
-      reasons += (reasons.empty() ? "" : ", ") + d.name + (d.usable ? "" : " (no compute queue)");
+    std::string matched;  // matching devices that lack something
+    for (const DeviceInfo& d : infos) {
+      bool match = numeric ? long(d.index) == idx : lower(d.name).find(lower(opt.device)) != std::string::npos;
+      if (!match) continue;
+      if (d.usable) { chosen = int(d.index); break; }
+      matched += (matched.empty() ? "" : "; ") + d.name + " lacks " + d.missing;
     }
-    if (chosen < 0)
-      throw VulkanError("--device: no usable device matches '" + opt.device + "' (have: " + reasons + ")");
+    if (chosen < 0 && !matched.empty())
+      throw VulkanError("--device: '" + opt.device + "' matches no usable device: " + matched);
+    if (chosen < 0) throw VulkanError("--device: no device matches '" + opt.device + "' (have: " + devices + ")");
   } else {
+    // Discrete before integrated before virtual before CPU (lavapipe).
     int best_rank = 99;
-    for (uint32_t i = 0; i < pds.size(); ++i) {
+    for (const DeviceInfo& d : infos) {
       VkPhysicalDeviceProperties p;
-      vkGetPhysicalDeviceProperties(pds[i], &p);
-      if (compute_family(pds[i]) < 0 || p.apiVersion < VK_API_VERSION_1_1) continue;
-      int rank = type_rank(p.deviceType);
-      if (rank < best_rank) { best_rank = rank; chosen = int(i); }
+      vkGetPhysicalDeviceProperties(pds[d.index], &p);
+      const int rank = type_rank(p.deviceType);
+      if (d.usable && rank < best_rank) { best_rank = rank; chosen = int(d.index); }
     }
-    if (chosen < 0) throw VulkanError("Vulkan: no device with a compute queue and Vulkan >= 1.1");
+    if (chosen < 0) throw VulkanError("Vulkan: no usable device (have: " + devices + ")");
   }
   phys_ = pds[size_t(chosen)];
   vkGetPhysicalDeviceProperties(phys_, &props_);
   vkGetPhysicalDeviceMemoryProperties(phys_, &mem_);
-  family_ = uint32_t(compute_family(phys_));
+  family_ = uint32_t(check_device(phys_).queue_family);
 
   float prio = 1.0f;
   VkDeviceQueueCreateInfo qi{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};

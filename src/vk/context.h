@@ -1,6 +1,7 @@
 // Headless Vulkan: instance, optional Khronos validation, device selection and
-// one queue that does compute and transfer. lavapipe is found with no
-// configuration; --device NAME (or INNERMOUTH_DEVICE) picks another.
+// one queue that does graphics, compute and transfer with timestamps.
+// lavapipe is found with no configuration; --device NAME (or
+// INNERMOUTH_DEVICE) picks another.
 #pragma once
 #include <vulkan/vulkan.h>
 
@@ -25,13 +26,26 @@ struct ContextOptions {
   bool quiet = false;  // do not print validation messages to stderr (they are still counted)
 };
 
+// What a device must have, as vk-bootstrap's selector states it: Vulkan
+// >= 1.1, a queue family with graphics AND compute (the raster pass and the
+// kernels share one queue), and timestamps on that family (the Recorder's
+// stages and Frame::gpu_ms). check_device() is the whole predicate; it reads
+// only what is passed, so it can be tried on hand-made properties.
+struct DeviceFit {
+  int queue_family = -1;  // the family to use; -1 when the device is unusable
+  std::string missing;    // "" when usable, else every need it lacks, e.g. "timestamps on its graphics+compute queue"
+  bool usable() const { return missing.empty(); }
+};
+DeviceFit check_device(const VkPhysicalDeviceProperties& props, const std::vector<VkQueueFamilyProperties>& families);
+
 struct DeviceInfo {
   uint32_t index;
   std::string name;
   std::string type;  // "discrete", "integrated", "virtual", "cpu", "other"
   uint32_t api_version;
   std::string driver;  // driver name/info when available
-  bool usable;         // has a compute queue
+  bool usable;         // meets every need of check_device()
+  std::string missing;  // the needs it lacks ("" when usable)
 };
 
 // Lists every physical device (used by `innermouth devices`).
