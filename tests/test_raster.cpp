@@ -6,8 +6,12 @@
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
 
+#include "formats/animation.h"
+#include "formats/glb_builder.h"
 #include "raster/raster.h"
 #include "test_support.h"
 #include "vk/check.h"
@@ -239,6 +243,78 @@ TEST_F(RasterTest, LitShadingDarkensAnObliqueQuad) {
   const float want = 255.0f * (0.2f + 0.8f * std::abs(n.z));
   EXPECT_NEAR(float(g.colour.at(16, 16)[0]), want, 2.0f);
   EXPECT_EQ(g.ids[16 * w + 16], 1u);
+}
+
+// --- bad input data is an InputError (exit 1), not a VulkanError (exit 3) ---
+
+// A face of 3x3 vertices (8 triangles) with `targets` morph targets (all
+// zero), landmarks in the mesh's extras and a one-key translation channel
+// (the loader wants an animation), written as DIR/face.glb.
+Animation face_with_targets(const std::filesystem::path& dir, int targets) {
+  using nlohmann::json;
+  GlbBuilder g;
+  std::vector<glm::vec3> pos, zero(9, glm::vec3(0));
+  std::vector<uint32_t> tris;
+  for (uint32_t r = 0; r < 3; ++r)
+    for (uint32_t c = 0; c < 3; ++c) {
+      pos.push_back({0.01f * float(c), 0.01f * float(r), 0.0f});
+      const uint32_t a = r * 3 + c;
+      if (r < 2 && c < 2) tris.insert(tris.end(), {a, a + 1, a + 3, a + 1, a + 4, a + 3});
+    }
+  const int p = g.vec3s(pos, 34962, true), d = g.vec3s(zero, 34962, true), ix = g.indices(tris);
+  const int times = g.floats({0.0f}, 1, "SCALAR", 0, true), moves = g.vec3s({glm::vec3(0)}, 0, false);
+  json prim = {{"attributes", {{"POSITION", p}}}, {"indices", ix}, {"mode", 4}};
+  for (int t = 0; t < targets; ++t) prim["targets"].push_back({{"POSITION", d}});
+  const json lm = {{"format", "innermouth-landmarks"}, {"version", 1}, {"mesh", 0}, {"ans", 0}, {"chin", 1},
+                   {"eye_left", 2}, {"eye_right", 3}, {"inner_lip", {0, 1, 2, 5, 8, 7, 6, 3}}};
+  const json sampler = {{"input", times}, {"output", moves}};
+  const json channel = {{"sampler", 0}, {"target", {{"node", 0}, {"path", "translation"}}}};
+  json doc = {{"asset", {{"version", "2.0"}}}, {"scene", 0}, {"scenes", {{{"nodes", {0}}}}}, {"nodes", {{{"mesh", 0}}}}};
+  doc["meshes"] = json::array({{{"primitives", json::array({prim})}, {"extras", {{"innermouth_landmarks", lm}}}}});
+  doc["animations"] = json::array({{{"samplers", json::array({sampler})}, {"channels", json::array({channel})}}});
+  const std::vector<uint8_t> glb = g.finish(doc);
+  const std::filesystem::path file = dir / "face.glb";
+  std::ofstream(file, std::ios::binary).write(reinterpret_cast<const char*>(glb.data()), std::streamsize(glb.size()));
+  return load_animation(file, {});
+}
+
+TEST_F(RasterTest, TooManyMorphTargetsIsAnInputError) {
+  test::TempDir tmp("raster-targets");
+  const Animation ok = face_with_targets(tmp.path(), FACE_MAX_MORPH_TARGETS);
+  raster::Renderer r(test::ctx(), 16, 16);
+  EXPECT_NO_THROW(r.add_face(ok));
+  const Animation over = face_with_targets(tmp.path(), FACE_MAX_MORPH_TARGETS + 1);
+  ASSERT_EQ(over.morph_targets().size(), size_t(FACE_MAX_MORPH_TARGETS + 1));
+  test::expect_input_error([&] { r.add_face(over); }, {"face.glb", "17 morph targets", "at most 16"}, "add_face");
+  test::expect_input_error([&] { raster::evaluate_face_gpu(test::ctx(), over, {0}); }, {"face.glb", "17 morph targets"},
+                           "evaluate_face_gpu");
+}
+
+TEST_F(RasterTest, DrawingAFaceWithAnotherAnimationIsAnInputError) {
+  test::TempDir tmp("raster-other");
+  const Animation a = face_with_targets(tmp.path(), 2);
+  const Animation copy = a;  // the same data, another object
+  raster::Renderer r(test::ctx(), 16, 16);
+  const int face = r.add_face(a);
+  test::expect_input_error([&] { r.draw_face(face, copy, 0, glm::mat4(1.0f), 1, {}); },
+                           {"draw_face(0)", "face.glb", "add_face"}, "draw_face");
+  EXPECT_NO_THROW(r.draw_face(face, a, 0, glm::mat4(1.0f), 1, {}));
+  r.render({0, 0, 0, 1});
+}
+
+TEST_F(RasterTest, MoreTongueDrawsThanTheLimitIsAnInputError) {
+  raster::Renderer r(test::ctx(), 16, 16);
+  const int t = r.add_texture(random_image(4, 3, 7));
+  raster::TongueParams p{};
+  p.width = 4;
+  p.height = 3;
+  p.a_t = p.b_t = p.sigma = 1.0f;
+  for (int k = 0; k < raster::Renderer::kMaxTongueDraws; ++k) r.draw_tongue(p, t, glm::mat4(1.0f), 4, {});
+  test::expect_input_error([&] { r.draw_tongue(p, t, glm::mat4(1.0f), 4, {}); }, {"more than 8 tongue draws"},
+                           "draw_tongue");
+  r.render({0, 0, 0, 1});
+  EXPECT_NO_THROW(r.draw_tongue(p, t, glm::mat4(1.0f), 4, {})) << "render() starts a new count";
+  r.render({0, 0, 0, 1});
 }
 
 }  // namespace

@@ -4,13 +4,11 @@
 #include <cstring>
 #include <string>
 
+#include "core/error.h"
 #include "formats/animation.h"
 #include "raster_config.h"
-#include "vk/check.h"
 
 namespace im::raster {
-
-using vk::VulkanError;
 
 // Base positions then each target's displacements, vec4 (w = 0) each.
 static void pack_morph(const Animation& a, float* mp) {
@@ -34,7 +32,9 @@ static void pack_attrs(const Animation& a, uint32_t joint_count, uint8_t* ap) {
     const glm::vec4 w = skinned ? a.weights()[i] : glm::vec4(0);
     for (int c = 0; c < FACE_JOINTS_PER_VERTEX; ++c)
       if (skinned && j[c] >= joint_count)
-        throw VulkanError("raster: face vertex " + std::to_string(i) + " uses a joint out of range");
+        throw InputError(where(a.source(), "JOINTS_0", "vertex " + std::to_string(i) + " uses joint " +
+                                                           std::to_string(j[c]) + "; the skin has " +
+                                                           std::to_string(joint_count) + " joints"));
     uint8_t* v = ap + i * FaceBuffers::kAttrBytes;
     std::memcpy(v + FaceBuffers::kAttrUv, &uv, 8);
     std::memcpy(v + FaceBuffers::kAttrJoints, &j, 16);
@@ -49,8 +49,9 @@ static size_t frame_bytes(uint32_t joint_count) {
 FaceBuffers::FaceBuffers(const vk::Context& ctx, const Animation& a) : source_(&a) {
   const size_t n = a.vertex_count(), nt = a.morph_targets().size();
   if (nt > FACE_MAX_MORPH_TARGETS)
-    throw VulkanError("raster: the face has " + std::to_string(nt) + " morph targets; at most " +
-                      std::to_string(FACE_MAX_MORPH_TARGETS) + " are supported");
+    throw InputError(where(a.source(), "morph targets",
+                           "the face has " + std::to_string(nt) + " morph targets; the raster pass takes at most " +
+                               std::to_string(FACE_MAX_MORPH_TARGETS) + " (FACE_MAX_MORPH_TARGETS)"));
   vertex_count_ = uint32_t(n);
   joint_count_ = uint32_t(a.joint_matrices(0).size());  // 1 (the node's world) when unskinned
   index_count_ = uint32_t(a.triangles().size());
@@ -68,7 +69,9 @@ std::vector<glm::mat4> FaceBuffers::write_frame(int frame) {
   const Animation& a = *source_;
   const std::vector<float> w = a.morph_weights(frame);
   std::vector<glm::mat4> m = a.joint_matrices(frame);
-  if (m.size() != std::max<uint32_t>(joint_count_, 1)) throw VulkanError("raster: joint count changed between frames");
+  if (m.size() != std::max<uint32_t>(joint_count_, 1))
+    throw InputError(where(a.source(), "skin", "frame " + std::to_string(frame) + " has " + std::to_string(m.size()) +
+                                                   " joint matrices, frame 0 had " + std::to_string(joint_count_)));
   uint8_t* fp = static_cast<uint8_t*>(frame_.mapped());
   const uint32_t head[4] = {vertex_count_, uint32_t(a.morph_targets().size()), uint32_t(m.size()),
                             a.skinned() ? 1u : 0u};

@@ -25,12 +25,14 @@ class FaceBuffers {
   // One vertex's attributes: uv (2 floats), joints (4 uints), weights (4 floats).
   static constexpr uint32_t kAttrUv = 0, kAttrJoints = 8, kAttrWeights = 24, kAttrBytes = 40;
 
-  // Uploads `anim`, which must outlive this object. Throws when the face
-  // exceeds raster_config.h's limits or a vertex uses a joint the skin lacks.
+  // Uploads `anim`, which must outlive this object. Throws InputError (naming
+  // anim.source()) when the face exceeds raster_config.h's limits or a vertex
+  // uses a joint the skin lacks.
   FaceBuffers(const vk::Context& ctx, const Animation& anim);
 
   // Writes frame `frame` of the animation into frame(); returns its joint
-  // matrices (the node's world when unskinned).
+  // matrices (the node's world when unskinned). Throws InputError when the
+  // frame's joint count differs from frame 0's.
   std::vector<glm::mat4> write_frame(int frame);
 
   const Animation& source() const { return *source_; }

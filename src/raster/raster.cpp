@@ -5,6 +5,7 @@
 #include <cstring>
 #include <string>
 
+#include "core/error.h"
 #include "formats/animation.h"
 #include "vk/check.h"
 #include "vk/compute.h"
@@ -156,7 +157,8 @@ static void fill_pc(PushConstants& pc, const glm::mat4& m, uint32_t object_id, b
 }
 
 int Renderer::add_face(const Animation& a) {
-  if (a.vertex_count() == 0 || a.triangles().empty()) throw VulkanError("raster: add_face needs a mesh with triangles");
+  if (a.vertex_count() == 0 || a.triangles().empty())
+    throw InputError(where(a.source(), "mesh", "no triangles (the raster pass draws a triangle mesh)"));
   Face f{FaceBuffers(ctx_, a)};
   f.texture = a.texture().px.empty() ? -1 : add_texture(a.texture());
   f.set = storage_set(f.gpu.morph().handle(), 0, VK_WHOLE_SIZE, f.gpu.frame().handle(), 0, VK_WHOLE_SIZE);
@@ -169,7 +171,9 @@ void Renderer::draw_face(int face, const Animation& a, int frame, const glm::mat
   if (face < 0 || face >= int(faces_.size())) throw VulkanError("raster: draw_face with unknown face " + std::to_string(face));
   Face& f = faces_[size_t(face)];
   if (f.drawn) throw VulkanError("raster: a face may be drawn once per render()");
-  if (&a != &f.gpu.source()) throw VulkanError("raster: draw_face with another animation than add_face's");
+  if (&a != &f.gpu.source())
+    throw InputError("raster: draw_face(" + std::to_string(face) + ") was given the animation of '" + a.source() +
+                     "', not the one add_face uploaded ('" + f.gpu.source().source() + "')");
   const std::vector<glm::mat4> m = f.gpu.write_frame(frame);
   DrawStyle style = style_in;
   style.colour *= a.base_color_factor();
@@ -192,7 +196,9 @@ void Renderer::draw_tongue(const TongueParams& p, int texture, const glm::mat4& 
                            uint32_t object_id, const DrawStyle& style) {
   if (texture < 0 || texture >= int(textures_.size()))
     throw VulkanError("raster: draw_tongue needs a texture, got " + std::to_string(texture));
-  if (tongue_draws_ == kMaxTongueDraws) throw VulkanError("raster: too many tongue draws in one render()");
+  if (tongue_draws_ == kMaxTongueDraws)
+    throw InputError("raster: more than " + std::to_string(kMaxTongueDraws) +
+                     " tongue draws in one render() (Renderer::kMaxTongueDraws)");
   const vk::Image& img = textures_[size_t(texture)].image;
   if (p.width < 2 || p.height < 2 || uint32_t(p.width) != img.width() || uint32_t(p.height) != img.height())
     throw VulkanError("raster: draw_tongue: the parameters' grid is not the texture's size");

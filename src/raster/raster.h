@@ -108,20 +108,22 @@ class Renderer {
   // The glTF face of an animation, uploaded once (base positions and morph
   // targets in a storage buffer, uv/joints/weights as vertex attributes,
   // triangles, base-colour texture). Returns its handle for draw_face(),
-  // which must be given this same Animation object.
+  // which must be given this same Animation object. Throws InputError when
+  // the face has no triangles or more than FACE_MAX_MORPH_TARGETS targets.
   int add_face(const Animation& anim);
   // Queues the face at `frame`: morph weights and joint matrices are taken
   // from the animation now and the vertex shader (raster_face.vert,
   // face_eval.glsl) morphs and skins every vertex. `clip_from_world`. A
   // face may be drawn once per render(). style.outside_clockwise is flipped
   // when the frame's transform (the node's world, or the first joint's
-  // matrix) mirrors, as glTF reverses the winding then.
+  // matrix) mirrors, as glTF reverses the winding then. Throws InputError
+  // when `anim` is not the object add_face was given.
   void draw_face(int face, const Animation& anim, int frame, const glm::mat4& clip_from_world, uint32_t object_id,
                  const DrawStyle& style);
   // Queues the tongue: a grid of one vertex per texel of `texture` (which
   // must have params.width x params.height), displaced in the vertex shader
   // (raster_tongue.vert, tongue_eval.glsl). clip_from_model maps the lower
-  // teeth row space. At most kMaxTongueDraws per render().
+  // teeth row space. At most kMaxTongueDraws per render() (more: InputError).
   static constexpr int kMaxTongueDraws = 8;
   void draw_tongue(const TongueParams& params, int texture, const glm::mat4& clip_from_model,
                    uint32_t object_id, const DrawStyle& style);
