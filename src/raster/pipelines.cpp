@@ -1,5 +1,7 @@
 #include "raster/pipelines.h"
 
+#include <vector>
+
 #include "raster/face_buffers.h"
 #include "raster_config.h"
 #include "vk/check.h"
@@ -38,43 +40,35 @@ Pipelines::Pipelines(VkDevice d, VkRenderPass pass, uint32_t width, uint32_t hei
   opaque_frag_ = vk::make_shader_module(d, "raster_opaque.frag");
   mesh_vert_ = vk::make_shader_module(d, "raster_mesh.vert");
   face_vert_ = vk::make_shader_module(d, "raster_face.vert");
-  {
-    VkVertexInputBindingDescription vb{0, kMeshVertexBytes, VK_VERTEX_INPUT_RATE_VERTEX};
-    VkVertexInputAttributeDescription va[2] = {{0, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
-                                               {1, 0, VK_FORMAT_R32G32_SFLOAT, 3 * sizeof(float)}};
-    VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
-    vi.vertexBindingDescriptionCount = 1;
-    vi.pVertexBindingDescriptions = &vb;
-    vi.vertexAttributeDescriptionCount = 2;
-    vi.pVertexAttributeDescriptions = va;
-    cutout_ = make(mesh_vert_.get(), mesh_frag_.get(), vi);
-    opaque_ = make(mesh_vert_.get(), opaque_frag_.get(), vi);
-  }
-  {
-    VkVertexInputBindingDescription vb{0, FaceBuffers::kAttrBytes, VK_VERTEX_INPUT_RATE_VERTEX};
-    VkVertexInputAttributeDescription va[3] = {{1, 0, VK_FORMAT_R32G32_SFLOAT, FaceBuffers::kAttrUv},
-                                               {2, 0, VK_FORMAT_R32G32B32A32_UINT, FaceBuffers::kAttrJoints},
-                                               {3, 0, VK_FORMAT_R32G32B32A32_SFLOAT, FaceBuffers::kAttrWeights}};
-    VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
-    vi.vertexBindingDescriptionCount = 1;
-    vi.pVertexBindingDescriptions = &vb;
-    vi.vertexAttributeDescriptionCount = 3;
-    vi.pVertexAttributeDescriptions = va;
-    face_ = make(face_vert_.get(), opaque_frag_.get(), vi);
-  }
+  const std::vector<VkVertexInputAttributeDescription> mesh_attrs = {
+      {0, 0, VK_FORMAT_R32G32B32_SFLOAT, 0}, {1, 0, VK_FORMAT_R32G32_SFLOAT, 3 * sizeof(float)}};
+  cutout_ = make(mesh_vert_.get(), mesh_frag_.get(), kMeshVertexBytes, mesh_attrs);
+  opaque_ = make(mesh_vert_.get(), opaque_frag_.get(), kMeshVertexBytes, mesh_attrs);
+  face_ = make(face_vert_.get(), opaque_frag_.get(), FaceBuffers::kAttrBytes,
+               {{1, 0, VK_FORMAT_R32G32_SFLOAT, FaceBuffers::kAttrUv},
+                {2, 0, VK_FORMAT_R32G32B32A32_UINT, FaceBuffers::kAttrJoints},
+                {3, 0, VK_FORMAT_R32G32B32A32_SFLOAT, FaceBuffers::kAttrWeights}});
 }
 
 VkPipeline Pipelines::tongue() {
   if (!tongue_) {
     tongue_vert_ = vk::make_shader_module(device_, "raster_tongue.vert");
-    VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
-    tongue_ = make(tongue_vert_.get(), mesh_frag_.get(), vi);
+    tongue_ = make(tongue_vert_.get(), mesh_frag_.get(), 0, {});
   }
   return tongue_.get();
 }
 
-vk::Handle<VkPipeline> Pipelines::make(VkShaderModule vert, VkShaderModule frag,
-                                       const VkPipelineVertexInputStateCreateInfo& vi) const {
+vk::Handle<VkPipeline> Pipelines::make(VkShaderModule vert, VkShaderModule frag, uint32_t stride,
+                                       const std::vector<VkVertexInputAttributeDescription>& attrs) const {
+  // One vertex buffer (binding 0) of `stride` bytes a vertex, or none.
+  VkVertexInputBindingDescription vb{0, stride, VK_VERTEX_INPUT_RATE_VERTEX};
+  VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+  if (!attrs.empty()) {
+    vi.vertexBindingDescriptionCount = 1;
+    vi.pVertexBindingDescriptions = &vb;
+    vi.vertexAttributeDescriptionCount = uint32_t(attrs.size());
+    vi.pVertexAttributeDescriptions = attrs.data();
+  }
   VkPipelineShaderStageCreateInfo stages[2]{};
   stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
   stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;

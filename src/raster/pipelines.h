@@ -13,6 +13,7 @@
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
+#include <vector>
 
 #include "vk/handle.h"
 
@@ -33,8 +34,9 @@ class Pipelines {
   VkPipeline tongue();
 
  private:
-  vk::Handle<VkPipeline> make(VkShaderModule vert, VkShaderModule frag,
-                              const VkPipelineVertexInputStateCreateInfo& vi) const;
+  // `attrs` read binding 0, `stride` bytes a vertex; none: no vertex input.
+  vk::Handle<VkPipeline> make(VkShaderModule vert, VkShaderModule frag, uint32_t stride,
+                              const std::vector<VkVertexInputAttributeDescription>& attrs) const;
 
   VkDevice device_;
   VkRenderPass pass_;

@@ -40,13 +40,7 @@
 #include "vk/image.h"
 #include "vk/resources.h"
 
-namespace im {
-class Animation;
-}
-namespace im::vk {
-class Context;
-}
-
+// im::Animation and im::vk::Context are declared by raster/face_buffers.h.
 namespace im::raster {
 
 using Mesh = im::Mesh;  // core/mesh.h
