@@ -99,9 +99,10 @@ endfunction()
 
 innermouth_layer(core
   LIBS ${OpenCV_LIBS} glm::glm nlohmann_json::nlohmann_json Threads::Threads OpenImageIO::OpenImageIO)
-# The GLSL/C++ config headers (shaders/*_config.h) come with the Vulkan layer.
+# The GLSL/C++ config headers (shaders/*_config.h: layouts and limits shared
+# by a shader and its C++ side, no code) are reachable from every layer.
+target_include_directories(im_core PUBLIC ${CMAKE_SOURCE_DIR}/shaders)
 innermouth_layer(vk DEPS core LIBS Vulkan::Vulkan EXTRA ${EMBED_CPP})
-target_include_directories(im_vk PUBLIC ${CMAKE_SOURCE_DIR}/shaders)
 innermouth_layer(pack DEPS core LIBS PkgConfig::XXHASH)
 innermouth_layer(formats DEPS core LIBS TinyGLTF::TinyGLTF)
 innermouth_layer(phonetics DEPS core LIBS ${POCKETSPHINX_LIBRARIES} ${FLITE_LIBRARIES})
@@ -112,7 +113,7 @@ innermouth_layer(tonguedb DEPS core pack phonetics)
 innermouth_layer(detail DEPS core vk mouthdb LIBS Eigen3::Eigen)
 innermouth_layer(teeth DEPS core formats PRIVATE_LIBS dlib::dlib)
 innermouth_layer(model DEPS core formats tonguedb teeth)  # tonguedb: what a tongue pixel is and its luma
-innermouth_layer(raster DEPS core vk formats model)
+innermouth_layer(raster DEPS core vk formats)
 innermouth_layer(composite DEPS core mouthdb)
 innermouth_layer(synth DEPS core formats phonetics mouthdb tonguedb)
 innermouth_layer(example DEPS core mouthdb)

@@ -35,7 +35,7 @@ int run_devices() {
   for (const auto& d : devs)
     std::printf("%u  %-40s  %-10s  Vulkan %u.%u.%u  %s%s\n", d.index, d.name.c_str(), d.type.c_str(),
                 VK_API_VERSION_MAJOR(d.api_version), VK_API_VERSION_MINOR(d.api_version),
-                VK_API_VERSION_PATCH(d.api_version), d.driver.c_str(), d.usable ? "" : "  (no compute queue)");
+                VK_API_VERSION_PATCH(d.api_version), d.driver.c_str(), d.usable ? "" : ("  (lacks " + d.missing + ")").c_str());
   return kExitOk;
 }
 
