@@ -90,8 +90,9 @@ function(innermouth_layer name)
   target_include_directories(im_${name} PUBLIC ${root})
   list(TRANSFORM L_DEPS PREPEND im_)
   target_link_libraries(im_${name} PUBLIC ${L_DEPS} ${L_LIBS} PRIVATE ${L_PRIVATE_LIBS} innermouth_warnings)
-  # The fast CPU reference picks AVX2 at run time (function multiversioning), so
-  # the binaries run on any x86-64; INNERMOUTH_NATIVE tunes everything for this CPU.
+  # The fast CPU reference picks its path at run time (AVX-512 VNNI, AVX-VNNI,
+  # AVX2 or scalar, per-function target attributes), so the binaries run on any
+  # x86-64; INNERMOUTH_NATIVE tunes everything for this CPU.
   if(INNERMOUTH_NATIVE)
     target_compile_options(im_${name} PRIVATE -march=native)
   endif()
