@@ -24,6 +24,9 @@ find_package(dlib REQUIRED)           # 68-point face landmarks on the teeth pho
 find_program(GLSLC glslc REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)  # checksums of packed databases
+# FFmpeg's libraries (Debian libavformat-dev ...; H.264 through libx264, AAC
+# through FFmpeg's own encoder): MP4 video out of rendered frames.
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil libswscale libswresample)
 # flite (Debian flite1-dev): text -> words -> syllables -> phones with times,
 # for `innermouth plan --text` (timings without a hand-written syllable file).
 find_path(FLITE_INCLUDE_DIR flite/flite.h REQUIRED)
@@ -118,9 +121,10 @@ innermouth_layer(raster DEPS core vk formats)
 innermouth_layer(composite DEPS core mouthdb)
 innermouth_layer(synth DEPS core formats phonetics mouthdb tonguedb)
 innermouth_layer(example DEPS core mouthdb)
+innermouth_layer(video DEPS core LIBS PkgConfig::FFMPEG)
 innermouth_layer(preview DEPS core vk formats phonetics tonguedb teeth model raster composite)
 innermouth_layer(pipeline DEPS core vk pack formats phonetics mouthdb tonguedb detail teeth model raster composite
-                 synth example preview)
+                 synth example video preview)
 # Everything the CLI, the benchmarks and the tests may call.
 add_library(innermouth_all INTERFACE)
 target_link_libraries(innermouth_all INTERFACE im_pipeline)

@@ -15,6 +15,7 @@ PACKAGES=(
   libdlib19.1 libdlib-data libdlib-dev libblas-dev liblapack-dev
   libxxhash-dev
   flite1-dev pocketsphinx-testdata libpocketsphinx-dev pocketsphinx-en-us
+  libavformat-dev libavcodec-dev libavutil-dev libswscale-dev libswresample-dev ffmpeg
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -17,6 +17,7 @@ Runner setup_dataset(CLI::App& app);  // make-dataset
 Runner setup_plan(CLI::App& app);     // plan
 Runner setup_teeth(CLI::App& app);    // teeth
 Runner setup_preview(CLI::App& app);  // preview
+Runner setup_encode(CLI::App& app);   // encode
 
 // Progress lines on stderr, or none when `quiet`.
 std::function<void(const std::string&)> say_unless(bool quiet);

@@ -89,7 +89,8 @@ int main(int argc, char** argv) {
   demo->add_flag("--cpu", demo_args.cpu, "Use the CPU reference implementations instead of Vulkan");
 
   std::vector<cli::Runner> runners = {cli::setup_db(app), cli::setup_dataset(app), cli::setup_plan(app),
-                                      cli::setup_teeth(app), cli::setup_preview(app)};
+                                      cli::setup_teeth(app), cli::setup_preview(app),
+                                      cli::setup_encode(app)};
 
   try {
     app.parse(argc, argv);
