@@ -192,6 +192,9 @@ struct Mp4Writer::Impl {
 Mp4Writer::Mp4Writer(const fs::path& out, int width, int height, const EncodeOptions& opt)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
+  // FFmpeg's and x264's own chatter (settings, statistics) would fill the
+  // terminal; their errors are turned into our one-line messages instead.
+  av_log_set_level(AV_LOG_ERROR);
   if (!(opt.fps > 0 && opt.fps <= 240)) throw UsageError("--fps: expected a rate in (0, 240] frames per second");
   if (width < 2 || height < 2 || width > 8192 || height > 8192)
     throw UsageError("encode: frames of " + std::to_string(width) + "x" + std::to_string(height) +
@@ -334,14 +337,7 @@ bool Mp4Writer::has_audio() const { return bool(impl_->ac); }
 EncodeSummary encode_directory(const fs::path& dir, const fs::path& out, const EncodeOptions& opt) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError(where(dir.string(), "", "not a directory (--frames)"));
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    std::string ext = e.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    if (e.is_regular_file() && (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff"))
-      files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
+  const std::vector<fs::path> files = image_files_in(dir);
   if (files.empty()) throw InputError(where(dir.string(), "", "no image files (--frames)"));
   Rgba8Image first = read_image(files[0]);
   Mp4Writer w(out, first.width, first.height, opt);
