@@ -1,5 +1,6 @@
 #include "core/image.h"
 
+#include <algorithm>
 #include <fstream>
 #include <OpenImageIO/imageio.h>
 #include <opencv2/imgcodecs.hpp>
@@ -156,6 +157,20 @@ void write_text_atomic(const fs::path& path, const std::string& text) {
     fs::remove(tmp, ec);
     throw InputError(where(path.string(), "", "cannot rename temporary file into place"));
   }
+}
+
+std::vector<std::filesystem::path> image_files_in(const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> v;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    std::string ext = e.path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (e.is_regular_file(ec) && (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" ||
+                                  ext == ".tif" || ext == ".tiff"))
+      v.push_back(e.path());
+  }
+  std::sort(v.begin(), v.end());
+  return v;
 }
 
 }  // namespace im

@@ -27,6 +27,11 @@ constexpr int64_t kMaxImagePixels = int64_t(64) << 20;  // 64 Mpixel = 256 MB of
 // InputError naming the file when it is missing, unreadable or corrupt.
 Rgba8Image read_image(const std::filesystem::path& path);
 
+// The image files (.png .jpg .jpeg .bmp .tif .tiff, any case) directly in
+// `dir`, in name order: a frame sequence. Empty when there are none or `dir`
+// is not a readable directory.
+std::vector<std::filesystem::path> image_files_in(const std::filesystem::path& dir);
+
 // Decodes an image held in memory (PNG, JPEG, ...) as RGBA like read_image.
 // The caller checks the declared size first (no header limit is applied
 // here). Throws InputError "NAME: ..." when it cannot be decoded.

@@ -46,9 +46,9 @@ bool path_inside(const std::filesystem::path& root, const std::filesystem::path&
 int check_format_version(const nlohmann::json& m, const std::string& file, const std::string& format,
                          std::initializer_list<int> versions, Problems& p, const std::string& field_prefix) {
   const std::string want_format = "\"" + format + "\"";
-  std::string want_version;
-  for (const int v : versions)
-    want_version += (want_version.empty() ? "" : (v == *(versions.end() - 1) ? " or " : ", ")) + std::to_string(v);
+  std::string want_version;  // "1", "1 or 2", "1, 2 or 4"
+  for (size_t i = 0; i < versions.size(); ++i)
+    want_version += (i == 0 ? "" : i + 1 == versions.size() ? " or " : ", ") + std::to_string(versions.begin()[i]);
   const auto fmt = m.find("format");
   const bool format_ok = fmt != m.end() && fmt->is_string() && fmt->get<std::string>() == format;
   if (fmt == m.end())

@@ -115,6 +115,15 @@ std::pair<size_t, std::string> parallel_for_first_error(size_t n, Job job) {
 
 namespace {
 
+// The frame's rules, for the reader and the writer: the centre inside the
+// images, the half width positive and at most their width (a side <= 0 is
+// not known yet and not checked).
+bool centre_fits(double x, double y, int width, int height) {
+  return std::isfinite(x) && std::isfinite(y) && x >= 0 && y >= 0 && (width <= 0 || x <= width) &&
+         (height <= 0 || y <= height);
+}
+bool half_width_fits(double w, int width) { return std::isfinite(w) && w > 0 && (width <= 0 || w <= width); }
+
 // Reads version 2's "frame" (docs/formats.md): {"mouth_centre": [x, y],
 // "mouth_half_width": w, "measured": "..."} in pixels of the images; the
 // centre inside the image, the half width positive and at most the width.
@@ -131,7 +140,6 @@ bool read_frame(const nlohmann::json& m, const std::string& mp, MouthDb& db, Pro
     return false;
   }
   bool ok = true;
-  const bool sized = db.width > 0 && db.height > 0;
   auto c = fr->find("mouth_centre");
   if (c == fr->end()) {
     p.add(mp, "frame.mouth_centre", "missing; expected [x, y] in pixels of the images");
@@ -141,7 +149,7 @@ bool read_frame(const nlohmann::json& m, const std::string& mp, MouthDb& db, Pro
     ok = false;
   } else {
     const double x = (*c)[0].get<double>(), y = (*c)[1].get<double>();
-    if (!std::isfinite(x) || !std::isfinite(y) || x < 0 || y < 0 || (sized && (x > db.width || y > db.height))) {
+    if (!centre_fits(x, y, db.width, db.height)) {
       p.add(mp, "frame.mouth_centre",
             "expected a point inside the " + std::to_string(db.width) + "x" + std::to_string(db.height) +
                 " images, got " + describe(*c));
@@ -155,8 +163,7 @@ bool read_frame(const nlohmann::json& m, const std::string& mp, MouthDb& db, Pro
   if (w == fr->end()) {
     p.add(mp, "frame.mouth_half_width", "missing; expected the rest mouth's half width in pixels");
     ok = false;
-  } else if (!w->is_number() || !std::isfinite(w->get<double>()) || w->get<double>() <= 0 ||
-             (sized && w->get<double>() > db.width)) {
+  } else if (!w->is_number() || !half_width_fits(w->get<double>(), db.width)) {
     p.add(mp, "frame.mouth_half_width",
           "expected a positive number of pixels, at most the image width " + std::to_string(db.width) + ", got " +
               describe(*w));
@@ -384,12 +391,11 @@ void write_mouth_db(const fs::path& dir, const MouthDb& db) {
   if (db.entries.empty()) throw InputError(where(mp, "images", "cannot write a database of zero images"));
   {
     const MouthFrame& f = db.frame;
-    if (!std::isfinite(f.centre_x) || !std::isfinite(f.centre_y) || f.centre_x < 0 || f.centre_y < 0 ||
-        f.centre_x > float(db.width) || f.centre_y > float(db.height))
+    if (!centre_fits(f.centre_x, f.centre_y, db.width, db.height))
       throw InputError(where(mp, "frame.mouth_centre",
                              "cannot write a mouth centre outside the " + std::to_string(db.width) + "x" +
                                  std::to_string(db.height) + " images"));
-    if (!std::isfinite(f.half_width) || f.half_width <= 0 || f.half_width > float(db.width))
+    if (!half_width_fits(f.half_width, db.width))
       throw InputError(where(mp, "frame.mouth_half_width",
                              "cannot write a half width outside (0, " + std::to_string(db.width) + "] pixels"));
   }

@@ -7,6 +7,7 @@
 #include "phonetics/planner.h"
 #include "phonetics/syllables.h"
 #include "pipeline/detail_job.h"
+#include "pipeline/preview_job.h"
 #include "synth/dataset.h"
 #include "synth/sentence.h"
 #include "tonguedb/schedule.h"
@@ -15,24 +16,19 @@
 namespace im::pipeline {
 
 void run_demo(const DemoJob& job, const Say& say_line) {
-  auto say = [&](const std::string& s) {
-    if (say_line) say_line(s);
-  };
-  char line[1024];
+  auto say = [&](const std::string& s) { tell(say_line, s); };
   const std::filesystem::path& dir = job.out;
   const ExampleSummary ex = make_dlib_example(dir);
-  std::snprintf(line, sizeof line, "innermouth: example in %s: %d database images, query %s (box %d), mask %d pixels",
-                dir.c_str(), ex.db_images, ex.query_photo.c_str(), ex.query_box, ex.mask_pixels);
-  say(line);
+  say(format("innermouth: example in %s: %d database images, query %s (box %d), mask %d pixels", dir.c_str(),
+             ex.db_images, ex.query_photo.c_str(), ex.query_box, ex.mask_pixels));
 
   // The synthetic speaker: every input of the method, generated.
   synth::DatasetOptions dopt;
   dopt.out = dir / "dataset";
   dopt.force = true;  // the demo's own output: regenerate it
   const auto rep = synth::make_dataset(dopt, [&](const std::string& s) { say("make-dataset: " + s); });
-  std::snprintf(line, sizeof line, "innermouth: synthetic speaker in %s (%.1f s); look at %s", dopt.out.c_str(),
-                rep.seconds_total, (dopt.out / "contact.png").c_str());
-  say(line);
+  say(format("innermouth: synthetic speaker in %s (%.1f s); look at %s", dopt.out.c_str(), rep.seconds_total,
+             (dopt.out / "contact.png").c_str()));
 
   // Its tongue schedule (paper 5.2), from its syllables and tongue database.
   const auto syl = load_syllable_file(dopt.out / "syllables.txt", synth::kFrames);

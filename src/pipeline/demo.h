@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <string>
 
-#include "pipeline/preview_job.h"  // Say
+#include "pipeline/progress.h"
 
 namespace im::pipeline {
 

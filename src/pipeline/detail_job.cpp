@@ -19,20 +19,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool is_image_file(const fs::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".bmp" || e == ".tif" || e == ".tiff";
-}
-
 // The frames of --input: one file, or every image file of a directory in name order.
 std::vector<fs::path> list_frames(const fs::path& p, const char* option) {
   std::error_code ec;
   if (fs::is_directory(p, ec)) {
-    std::vector<fs::path> v;
-    for (const auto& e : fs::directory_iterator(p, ec))
-      if (e.is_regular_file() && is_image_file(e.path())) v.push_back(e.path());
-    std::sort(v.begin(), v.end());
+    std::vector<fs::path> v = image_files_in(p);
     if (v.empty()) throw InputError(where(p.string(), "", std::string("no image files in directory (") + option + ")"));
     return v;
   }
@@ -68,13 +59,9 @@ void run_detail(const DetailJob& a, const Say& say) {
   std::unique_ptr<vk::Context> ctx;
   if (!a.cpu) ctx = std::make_unique<vk::Context>(context_options(a.device));
   Detailer det(ctx.get(), db, a.cpu ? Backend::Cpu : Backend::Vulkan);
-  char line[1024];
-  if (say) {
-    std::snprintf(line, sizeof line, "innermouth detail: %d database images %dx%d on %s (%.0f ms to load)", db.count(),
-                  db.width, db.height, ctx ? ctx->device_name().c_str() : "CPU",
-                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    say(line);
-  }
+  tell(say, format("innermouth detail: %d database images %dx%d on %s (%.0f ms to load)", db.count(), db.width,
+                   db.height, ctx ? ctx->device_name().c_str() : "CPU",
+                   std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()));
   std::vector<uint8_t> shared_mask;
   if (!mask_dir) shared_mask = read_mask(a.mask, db.width, db.height);
   if (sequence) fs::create_directories(a.out, ec);
@@ -99,14 +86,10 @@ void run_detail(const DetailJob& a, const Say& say) {
     write_image_atomic(out_path, out);
     if (!a.nnf.empty()) write_text_atomic(sequence ? a.nnf / (f.stem().string() + ".csv") : a.nnf, nnf_to_csv(nnf));
     if (!a.before_after.empty()) write_image_atomic(a.before_after, side_by_side(frame, out));
-    if (say) {
-      std::snprintf(line, sizeof line,
-                    "[%zu/%zu] %s: %zu patches searched; search %.0f ms, blend %.0f ms, poisson %.0f ms (GPU %.0f ms)"
-                    " -> %s",
-                    i + 1, frames.size(), f.filename().c_str(), st.searched, st.search_ms, st.blend_ms, st.poisson_ms,
-                    st.gpu_ms, out_path.c_str());
-      say(line);
-    }
+    tell(say, format("[%zu/%zu] %s: %zu patches searched; search %.0f ms, blend %.0f ms, poisson %.0f ms (GPU %.0f "
+                     "ms) -> %s",
+                     i + 1, frames.size(), f.filename().c_str(), st.searched, st.search_ms, st.blend_ms, st.poisson_ms,
+                     st.gpu_ms, out_path.c_str()));
   }
   if (ctx) check_validation(*ctx);
 }

@@ -5,7 +5,8 @@
 #include <filesystem>
 #include <string>
 
-#include "pipeline/preview_job.h"  // Say
+#include "core/image.h"
+#include "pipeline/progress.h"
 
 namespace im::pipeline {
 

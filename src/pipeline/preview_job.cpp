@@ -19,13 +19,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-template <class... A>
-std::string format(const char* fmt, A... args) {
-  char buf[1024];
-  std::snprintf(buf, sizeof buf, fmt, args...);
-  return buf;
-}
-
 nlohmann::json mat23(const glm::mat3& m) { return {{m[0][0], m[1][0], m[2][0]}, {m[0][1], m[1][1], m[2][1]}}; }
 
 // frames.json's header (docs/formats.md "Preview").
@@ -47,7 +40,8 @@ nlohmann::ordered_json frames_json(const PreviewJob& job, const SceneInputs& in,
 }
 
 // One frame's entry of frames.json.
-nlohmann::ordered_json frame_json(const preview::SceneFrame& sf, const std::string& file, const TongueDb& db) {
+// `tongue`: the tongue image's file ("" when none is shown).
+nlohmann::ordered_json frame_json(const preview::SceneFrame& sf, const std::string& file, const std::string& tongue) {
   nlohmann::ordered_json j;
   j["frame"] = sf.frame;
   j["file"] = file;
@@ -57,7 +51,7 @@ nlohmann::ordered_json frame_json(const preview::SceneFrame& sf, const std::stri
   j["upper_tip"] = {sf.upper_tip.x, sf.upper_tip.y, sf.upper_tip.z};
   j["lower_tip"] = {sf.lower_tip.x, sf.lower_tip.y, sf.lower_tip.z};
   if (sf.tongue_image >= 0)
-    j["tongue"] = {{"image", tongue_image_file(db, sf.tongue_image)}, {"curl", sf.curl}, {"z_tip", sf.tongue.z_tip},
+    j["tongue"] = {{"image", tongue}, {"curl", sf.curl}, {"z_tip", sf.tongue.z_tip},
                    {"mu", sf.tongue.mu}, {"x_tip", sf.tongue.x_tip}};
   else
     j["tongue"] = nullptr;
@@ -88,16 +82,13 @@ std::vector<uint16_t> depth16(const std::vector<float>& depth) {
   return d16;
 }
 
-void run_preview(const PreviewJob& job, const Say& say_line) {
-  auto say = [&](const std::string& s) {
-    if (say_line) say_line(s);
-  };
+void run_preview(const PreviewJob& job, const Say& say) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::unique_ptr<SceneInputs> in = load_scene_inputs(job.inputs);
   const std::vector<int> frames = parse_frame_range(job.frames, in->anim.frames());
   StagedDir out(job.out, job.force);
   const teeth::TeethExtraction& ex = in->extraction;
-  say(format("innermouth preview: %d frames of %s, teeth %s (%s), %zu tongue combinations; inputs read in %.1f s",
+  tell(say, format("innermouth preview: %d frames of %s, teeth %s (%s), %zu tongue combinations; inputs read in %.1f s",
              in->anim.frames(), job.inputs.animation.c_str(), job.inputs.teeth.c_str(),
              ex.lower.found ? "both rows" : "upper row only", in->plan.combinations.size(),
              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
@@ -126,17 +117,18 @@ void run_preview(const PreviewJob& job, const Say& say_line) {
     write_image_atomic(out / "mouth" / name, composite::crop_to_db(sf.raster.colour, sf.align));
     const std::vector<uint8_t> mm = composite::crop_mask_to_db(sf.mask, job.width, job.height, sf.align);
     write_grey_atomic(out / "mouth-mask" / name, sf.align.db_width, sf.align.db_height, mm.data());
-    entries.push_back(frame_json(sf, name, in->tongue_db));
+    const std::string tongue = sf.tongue_image >= 0 ? tongue_image_file(in->tongue_db, sf.tongue_image) : "";
+    entries.push_back(frame_json(sf, name, tongue));
     gpu_total += std::max(0.0, sf.raster.gpu_ms);
-    say(format("[%zu/%zu] frame %d: mask %d px, tongue %s, GPU %.1f ms", k + 1, frames.size(), f, sf.mask_pixels,
-               sf.tongue_image >= 0 ? tongue_image_file(in->tongue_db, sf.tongue_image).c_str() : "none",
+    tell(say, format("[%zu/%zu] frame %d: mask %d px, tongue %s, GPU %.1f ms", k + 1, frames.size(), f, sf.mask_pixels,
+               sf.tongue_image >= 0 ? tongue.c_str() : "none",
                sf.raster.gpu_ms));
   }
   fj["frames"] = entries;
   write_text_atomic(out / "frames.json", fj.dump(1) + "\n");
   check_validation(ctx);
   out.commit();
-  say(format("innermouth preview: %zu frames in %.1f s (GPU %.1f ms a frame) -> %s", frames.size(),
+  tell(say, format("innermouth preview: %zu frames in %.1f s (GPU %.1f ms a frame) -> %s", frames.size(),
              std::chrono::duration<double>(std::chrono::steady_clock::now() - tr).count(),
              gpu_total / double(frames.size()), out.out().c_str()));
 }

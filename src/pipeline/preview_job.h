@@ -6,19 +6,16 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 #include <string>
 #include <vector>
 
 #include "core/image.h"
 #include "pipeline/inputs.h"
+#include "pipeline/progress.h"
 #include "preview/scene.h"
 #include "raster/raster.h"
 
 namespace im::pipeline {
-
-// One line of progress (no newline); empty function: silent.
-using Say = std::function<void(const std::string&)>;
 
 struct PreviewJob {
   InputFiles inputs;
