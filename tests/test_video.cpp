@@ -133,6 +133,27 @@ TEST(Video, PixelsComeBackWithinTheCodecsLossAndBytesRepeat) {
   EXPECT_LT(sum / (96 * 64 * 3), 3.0) << "mean absolute error per channel";
 }
 
+// x264's AVX-512 code read uninitialised heap: what malloc handed out decided
+// the bytes. MALLOC_PERTURB_ fills fresh allocations with other junk each run.
+TEST(Video, BytesDoNotDependOnTheHeapsOldContents) {
+  im::test::TempDir t("video4");
+  write_frames(t.path() / "f", 96, 64, 8);
+  std::string first;
+  for (const char* perturb : {"0", "1", "165"}) {
+    const fs::path out = t.path() / (std::string("o") + perturb + ".mp4");
+    std::string log;
+    ASSERT_EQ(im::test::run_shell(std::string("MALLOC_PERTURB_=") + perturb + " " + INNERMOUTH_CLI +
+                                      " encode -q --frames \"" + (t.path() / "f").string() + "\" --out \"" +
+                                      out.string() + "\"",
+                                  log),
+              0)
+        << log;
+    const std::string bytes = im::test::slurp(out);
+    if (first.empty()) first = bytes;
+    EXPECT_EQ(bytes == first, true) << "MALLOC_PERTURB_=" << perturb << " gave other bytes";
+  }
+}
+
 TEST(Video, EncodeCommandRefusesBadInputsAndLeavesNothing) {
   im::test::TempDir t("video3");
   write_frames(t.path() / "f", 32, 24, 3);

@@ -225,10 +225,17 @@ Mp4Writer::Mp4Writer(const fs::path& out, int width, int height, const EncodeOpt
   vc->colorspace = AVCOL_SPC_SMPTE170M;  // swscale's default RGB -> YUV matrix is BT.601
   vc->color_primaries = AVCOL_PRI_SMPTE170M;
   vc->color_trc = AVCOL_TRC_SMPTE170M;
-  vc->thread_count = 1;  // x264 with frame threads gave other bytes run to run: one thread, the same bytes
+  vc->thread_count = 1;  // x264's bytes depend on its thread count: one thread, the same bytes on any machine
   if (m.oc->oformat->flags & AVFMT_GLOBALHEADER) vc->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
   av_opt_set(vc->priv_data, "preset", opt.preset.c_str(), 0);
   av_opt_set(vc->priv_data, "crf", std::to_string(opt.crf).c_str(), 0);
+  // Debian's x264 (core 164) on an AVX-512 CPU reads uninitialised memory in
+  // its macroblock-tree code: the bytes changed with the heap's old contents
+  // (MALLOC_PERTURB_), and a CI run failed on it. cpu-independent keeps to the
+  // algorithms every CPU shares: the same bytes run to run and machine to
+  // machine (a farm's nodes differ), at no measured cost (120 frames of
+  // 1280x720: 2.51 s against 2.68 s).
+  av_opt_set(vc->priv_data, "x264-params", "cpu-independent=1", 0);
   if ((r = avcodec_open2(vc, h264, nullptr)) < 0) m.fail("cannot open the H.264 encoder", r);
   avcodec_parameters_from_context(m.vs->codecpar, vc);
   m.vs->time_base = vc->time_base;
