@@ -18,6 +18,7 @@ Runner setup_plan(CLI::App& app);     // plan
 Runner setup_teeth(CLI::App& app);    // teeth
 Runner setup_preview(CLI::App& app);  // preview
 Runner setup_encode(CLI::App& app);   // encode
+Runner setup_render(CLI::App& app);   // render
 
 // Progress lines on stderr, or none when `quiet`.
 std::function<void(const std::string&)> say_unless(bool quiet);

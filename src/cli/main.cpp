@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
 
   std::vector<cli::Runner> runners = {cli::setup_db(app), cli::setup_dataset(app), cli::setup_plan(app),
                                       cli::setup_teeth(app), cli::setup_preview(app),
-                                      cli::setup_encode(app)};
+                                      cli::setup_encode(app), cli::setup_render(app)};
 
   try {
     app.parse(argc, argv);

@@ -165,6 +165,8 @@ std::vector<std::filesystem::path> image_files_in(const std::filesystem::path& d
   for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
     std::string ext = e.path().extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    // NAME.tmp-PID.EXT: a write_*_atomic still under way (or killed): not a frame.
+    if (e.path().filename().string().find(".tmp-") != std::string::npos) continue;
     if (e.is_regular_file(ec) && (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" ||
                                   ext == ".tif" || ext == ".tiff"))
       v.push_back(e.path());

@@ -28,8 +28,9 @@ constexpr int64_t kMaxImagePixels = int64_t(64) << 20;  // 64 Mpixel = 256 MB of
 Rgba8Image read_image(const std::filesystem::path& path);
 
 // The image files (.png .jpg .jpeg .bmp .tif .tiff, any case) directly in
-// `dir`, in name order: a frame sequence. Empty when there are none or `dir`
-// is not a readable directory.
+// `dir`, in name order: a frame sequence (a write_*_atomic temporary,
+// NAME.tmp-PID.EXT, is not one). Empty when there are none or `dir` is not a
+// readable directory.
 std::vector<std::filesystem::path> image_files_in(const std::filesystem::path& dir);
 
 // Decodes an image held in memory (PNG, JPEG, ...) as RGBA like read_image.

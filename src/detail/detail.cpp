@@ -1,5 +1,6 @@
 #include "detail/detail.h"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
@@ -58,6 +59,7 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
   if (m.gpu) {
     VkSearchTiming vt;
     nnf = m.gpu->search(frame.px.data(), queries, &vt);
+    st.search_gpu_ms = vt.gpu_ms;
     st.gpu_ms += vt.gpu_ms;
   } else {
     nnf = m.cpu->search(frame.px.data(), queries);
@@ -70,6 +72,7 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
   if (m.gpu) {
     double ms = 0;
     blended = m.gpu->blend(frame, nnf, &covered, &ms);
+    st.blend_gpu_ms = ms;
     st.gpu_ms += ms;
   } else {
     blended = blend_patches_cpu(frame, m.view, nnf, &covered);
@@ -84,11 +87,15 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
       VkPoissonStats ps;
       out = m.poisson->solve(frame, out, omega, VkPoissonOptions{}, &ps);
       st.gpu_ms += ps.gpu_ms;
+      st.poisson_gpu_ms = ps.gpu_ms;
       st.poisson_iterations = ps.cycles;
+      st.poisson_error_estimate = ps.error_estimate;
+      st.poisson_unknowns = ps.unknowns;
       if (!ps.converged)
         throw std::runtime_error("Poisson solve did not converge (error estimate " + std::to_string(ps.error_estimate) +
                                  " levels after " + std::to_string(ps.cycles) + " V-cycles)");
     } else {
+      st.poisson_unknowns = int(std::count_if(omega.begin(), omega.end(), [](uint8_t v) { return v != 0; }));
       out = poisson_to_image(poisson_solve_reference(frame, out, omega), frame);
     }
     st.poisson_ms = ms_since(t);

@@ -29,8 +29,11 @@ struct DetailStats {
   double search_ms = 0;    // wall ms of the patch search
   double blend_ms = 0;
   double poisson_ms = 0;
-  double gpu_ms = 0;       // GPU time from timestamps (Vulkan backend)
+  double gpu_ms = 0;       // GPU time from timestamps (Vulkan backend): the sum of the three below
+  double search_gpu_ms = 0, blend_gpu_ms = 0, poisson_gpu_ms = 0;
   int poisson_iterations = 0;  // V-cycles of the GPU multigrid (0 on the CPU: direct solve)
+  double poisson_error_estimate = -1;  // the multigrid's error estimate (levels); -1: none (CPU direct solve)
+  int poisson_unknowns = 0;    // |Omega|
 };
 
 class Detailer {

@@ -1,0 +1,73 @@
+#include "cli/scene_args.h"
+
+#include <cmath>
+#include <cstdlib>
+
+#include "core/error.h"
+
+namespace im::cli {
+
+void SceneArgs::add_to(CLI::App* c, const std::string& mouth_db_help) {
+  auto* src = c->add_option_group("inputs", "--dataset DIR, or the inputs one by one");
+  src->add_option("--dataset", dataset,
+                  "A dataset directory (innermouth make-dataset): animation.glb, landmarks.json, teeth.png, "
+                  "teeth-landmarks.json, syllables.txt, tongue-db/, wall.png, mouth-db/");
+  src->add_option("--animation", animation, "The speech animation (glTF 2.0, .glb or .gltf)");
+  src->require_option(1);
+  c->add_option("--landmarks", landmarks, "Landmark sidecar JSON of the animation (default: the glTF extras)");
+  c->add_option("--teeth", teeth, "Frontal teeth photo");
+  c->add_option("--teeth-landmarks", teeth_landmarks, "iBUG-68 landmarks of the teeth photo (default: dlib)");
+  c->add_option("--syllables", syllables, "Syllable file (\"te: 79\" per line)");
+  c->add_option("--tongue-db", tongue_db, "Tongue database (directory or pack)");
+  c->add_option("--wall", wall, "Inner mouth wall texture");
+  c->add_option("--mouth-db", mouth_db, mouth_db_help);
+}
+
+pipeline::InputFiles SceneArgs::files() const {
+  pipeline::InputFiles f;
+  if (!dataset.empty()) {
+    for (const std::string* s : {&landmarks, &teeth, &teeth_landmarks, &syllables, &tongue_db, &wall})
+      if (!s->empty()) throw UsageError("--dataset: give either --dataset or the inputs one by one, not both");
+    f = pipeline::dataset_files(dataset);
+  } else {
+    std::vector<std::pair<const char*, const std::string*>> need = {
+        {"--teeth", &teeth}, {"--tongue-db", &tongue_db}, {"--wall", &wall}};
+    if (syllables_required) need.insert(need.begin() + 1, {"--syllables", &syllables});
+    for (const auto& [name, v] : need)
+      if (v->empty()) throw UsageError(std::string(name) + ": required with --animation (or give --dataset)");
+    f = {animation, landmarks, teeth, teeth_landmarks, syllables, tongue_db, wall, {}};
+  }
+  if (!mouth_db.empty()) f.mouth_db = mouth_db;
+  return f;
+}
+
+void parse_view(const std::string& s, preview::View& v) {
+  if (s.empty()) return;
+  const size_t comma = s.find(',');
+  char* end = nullptr;
+  const std::string ys = s.substr(0, comma), ps = comma == std::string::npos ? "0" : s.substr(comma + 1);
+  const double y = std::strtod(ys.c_str(), &end);
+  if (ys.empty() || *end) throw UsageError("--view: expected yaw,pitch in degrees, got \"" + s + "\"");
+  const double p = std::strtod(ps.c_str(), &end);
+  if (ps.empty() || *end) throw UsageError("--view: expected yaw,pitch in degrees, got \"" + s + "\"");
+  if (!std::isfinite(y) || !std::isfinite(p) || std::fabs(y) > 180 || std::fabs(p) > 89)
+    throw UsageError("--view: yaw must be within [-180, 180] and pitch within [-89, 89] degrees");
+  v.orbit = true;
+  v.yaw_deg = float(y);
+  v.pitch_deg = float(p);
+}
+
+void parse_size(const std::string& s, int& w, int& h) {
+  const size_t x = s.find('x');
+  auto bad = [&] { return UsageError("--size: expected WxH (16..8192 each), got \"" + s + "\""); };
+  if (x == std::string::npos) throw bad();
+  const std::string ws = s.substr(0, x), hs = s.substr(x + 1);
+  if (ws.empty() || hs.empty() || ws.find_first_not_of("0123456789") != std::string::npos ||
+      hs.find_first_not_of("0123456789") != std::string::npos || ws.size() > 5 || hs.size() > 5)
+    throw bad();
+  w = std::stoi(ws);
+  h = std::stoi(hs);
+  if (w < 16 || h < 16 || w > 8192 || h > 8192) throw bad();
+}
+
+}  // namespace im::cli

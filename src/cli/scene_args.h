@@ -1,0 +1,29 @@
+// The inputs and view options that `preview` and `render` share: --dataset
+// or the inputs one by one, --view and --size, parsed the same way.
+#pragma once
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "pipeline/inputs.h"
+#include "preview/scene.h"
+
+namespace im::cli {
+
+struct SceneArgs {
+  std::string dataset, animation, landmarks, teeth, teeth_landmarks, syllables, tongue_db, wall, mouth_db;
+  // The timing is required (not in `need_timing`'s group) when false: render
+  // also accepts --textgrid / --text instead of --syllables.
+  bool syllables_required = true;
+
+  // Adds the options to `c` (--dataset or --animation, one of them required).
+  void add_to(CLI::App* c, const std::string& mouth_db_help);
+  // The files, checked for completeness (UsageError naming the missing option).
+  pipeline::InputFiles files() const;
+};
+
+// "yaw,pitch" in degrees (empty: keep `v`); UsageError when malformed.
+void parse_view(const std::string& s, preview::View& v);
+// "WxH", 16..8192 each; UsageError when malformed.
+void parse_size(const std::string& s, int& w, int& h);
+
+}  // namespace im::cli

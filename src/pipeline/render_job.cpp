@@ -1,0 +1,459 @@
+#include "pipeline/render_job.h"
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <thread>
+#include <vector>
+
+#include "composite/mouth_align.h"
+#include "core/error.h"
+#include "core/frame_range.h"
+#include "detail/detail.h"
+#include "mouthdb/mouth_db.h"
+#include "phonetics/align.h"
+#include "phonetics/flite_timing.h"
+#include "phonetics/syllables.h"
+#include "phonetics/textgrid.h"
+#include "pipeline/device.h"
+#include "pipeline/render_files.h"
+#include "pipeline/render_warp.h"
+#include "video/encoder.h"
+#include "vk/context.h"
+
+namespace im::pipeline {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using json = nlohmann::ordered_json;
+
+namespace {
+
+constexpr const char* kVersion = "innermouth 0.1.0";
+
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+// A bounded multi-producer multi-consumer queue: push blocks while full, pop
+// returns nullopt once closed and empty.
+template <class T>
+class BoundedQueue {
+ public:
+  explicit BoundedQueue(size_t cap) : cap_(std::max<size_t>(1, cap)) {}
+  void push(T v) {
+    std::unique_lock l(m_);
+    not_full_.wait(l, [&] { return q_.size() < cap_ || closed_; });
+    if (closed_) return;
+    q_.push_back(std::move(v));
+    not_empty_.notify_one();
+  }
+  std::optional<T> pop() {
+    std::unique_lock l(m_);
+    not_empty_.wait(l, [&] { return !q_.empty() || closed_; });
+    if (q_.empty()) return std::nullopt;
+    T v = std::move(q_.front());
+    q_.pop_front();
+    not_full_.notify_one();
+    return v;
+  }
+  void close() {
+    std::lock_guard l(m_);
+    closed_ = true;
+    not_empty_.notify_all();
+    not_full_.notify_all();
+  }
+
+ private:
+  size_t cap_;
+  std::mutex m_;
+  std::condition_variable not_full_, not_empty_;
+  std::deque<T> q_;
+  bool closed_ = false;
+};
+
+// The first error of any host thread, rethrown by the frame loop.
+struct FirstError {
+  std::mutex m;
+  std::exception_ptr e;
+  void set(std::exception_ptr p) {
+    std::lock_guard l(m);
+    if (!e) e = p;
+  }
+  bool any() {
+    std::lock_guard l(m);
+    return bool(e);
+  }
+  void rethrow() {
+    std::lock_guard l(m);
+    if (e) std::rethrow_exception(e);
+  }
+};
+
+// One finished frame on its way to the files (and the video).
+struct Finished {
+  int frame = 0;
+  Rgba8Image colour;
+  std::vector<uint8_t> alpha;  // the mask/ image
+  std::vector<uint32_t> ids;   // EXR only
+  std::vector<float> depth;    // EXR only
+  json stats;
+};
+
+// The syllables of the job's timing as a file `load_scene_inputs` can read:
+// the given syllable file, or OUT/syllables.txt made from a TextGrid or text.
+fs::path syllable_file(const RenderJob& job) {
+  if (!job.inputs.syllables.empty()) return job.inputs.syllables;
+  const double fps = double(kAnimationFps);
+  std::vector<SyllableLine> lines;
+  std::string name;
+  if (!job.textgrid.empty()) {
+    name = job.textgrid.string();
+    lines = phon::syllables_from_textgrid(job.textgrid, fps);
+  } else if (!job.text.empty()) {
+    name = job.audio.empty() ? "--text" : job.audio.string();
+    lines = job.audio.empty() ? phon::syllables_from_text(job.text, fps)
+                              : phon::syllables_from_audio(job.audio, job.text, fps);
+  } else {
+    throw UsageError("render: a timing is required (--syllables, --textgrid or --text)");
+  }
+  if (lines.empty()) throw InputError(where(name, "", "no syllables (expected at least one)"));
+  const fs::path p = job.out / "syllables.txt";
+  write_syllables(p, lines, "the timing of " + name + ", as innermouth render used it");
+  return p;
+}
+
+json input_entry(const fs::path& p) {
+  uint64_t bytes = 0;
+  const std::string h = hash_path(p, &bytes);
+  return {{"path", p.string()}, {"bytes", bytes}, {"xxh3", h}};
+}
+
+// Everything that can change a frame's bytes.
+RunKey run_key(const RenderJob& job, const InputFiles& f, const vk::Context& ctx) {
+  json in;
+  const std::pair<const char*, const fs::path*> files[] = {
+      {"animation", &f.animation}, {"landmarks", &f.landmarks}, {"teeth", &f.teeth},
+      {"teeth_landmarks", &f.teeth_landmarks}, {"syllables", &f.syllables}, {"tongue_db", &f.tongue_db},
+      {"wall", &f.wall}, {"mouth_db", &f.mouth_db}};
+  for (const auto& [name, p] : files)
+    if (!p->empty()) in[name] = input_entry(*p);
+  json opt;
+  opt["size"] = {job.width, job.height};
+  opt["view"] = job.view.orbit ? json{job.view.yaw_deg, job.view.pitch_deg} : json("gltf");
+  opt["detail"] = job.detail;
+  opt["seamless"] = job.seamless;
+  opt["format"] = job.format == FrameFormat::Exr ? "exr" : "png";
+  opt["backend"] = job.cpu ? "cpu" : "vulkan";
+  opt["device"] = ctx.device_name();
+  opt["driver_version"] = ctx.props().driverVersion;
+  opt["innermouth"] = kVersion;
+  return make_run_key(std::move(in), std::move(opt));
+}
+
+fs::path sidecar_path(const fs::path& out, int frame) { return out / "meta" / (frame_stem(frame) + ".json"); }
+std::string frame_file(int frame, FrameFormat fmt) {
+  return "frames/" + frame_stem(frame) + (fmt == FrameFormat::Exr ? ".exr" : ".png");
+}
+std::string mask_file(int frame) { return "mask/" + frame_stem(frame) + ".png"; }
+
+// The sidecars already in OUT: those of this run's key (complete when their
+// files match) and those of another key.
+struct Existing {
+  std::set<int> complete;
+  std::vector<FrameRecord> foreign;
+};
+
+Existing scan(const fs::path& out, const RunKey& key) {
+  Existing e;
+  std::error_code ec;
+  const fs::path meta = out / "meta";
+  if (!fs::is_directory(meta, ec)) return e;
+  std::vector<fs::path> files;
+  for (const auto& d : fs::directory_iterator(meta, ec))
+    if (d.path().extension() == ".json" && d.path().filename().string().find(".tmp-") == std::string::npos)
+      files.push_back(d.path());
+  std::sort(files.begin(), files.end());
+  for (const fs::path& p : files) {
+    const std::optional<FrameRecord> r = read_record(p);
+    if (!r || p.stem().string() != frame_stem(r->frame)) continue;  // unreadable: not complete, rendered again
+    if (r->key != key.hash)
+      e.foreign.push_back(*r);
+    else if (record_files_match(out, *r))
+      e.complete.insert(r->frame);
+  }
+  return e;
+}
+
+void remove_foreign(const fs::path& out, const std::vector<FrameRecord>& foreign) {
+  std::error_code ec;
+  for (const FrameRecord& r : foreign) {
+    fs::remove(sidecar_path(out, r.frame), ec);  // first: a frame without its sidecar is never complete
+    if (!r.file.empty() && r.file.find("..") == std::string::npos) fs::remove(out / r.file, ec);
+    if (!r.mask_file.empty() && r.mask_file.find("..") == std::string::npos) fs::remove(out / r.mask_file, ec);
+  }
+}
+
+// Writes a finished frame's files, then its sidecar (last: it is what makes
+// the frame complete).
+void write_frame(const fs::path& out, const RunKey& key, FrameFormat fmt, const Finished& f) {
+  FrameRecord r;
+  r.frame = f.frame;
+  r.key = key.hash;
+  r.key_json = key.json;
+  r.file = frame_file(f.frame, fmt);
+  r.mask_file = mask_file(f.frame);
+  if (fmt == FrameFormat::Exr)
+    write_exr_atomic(out / r.file, f.colour, f.alpha, f.ids, f.depth);
+  else
+    write_image_atomic(out / r.file, f.colour);
+  write_grey_atomic(out / r.mask_file, f.colour.width, f.colour.height, f.alpha.data());
+  r.file_xxh3 = hash_path(out / r.file, &r.file_bytes);
+  r.mask_xxh3 = hash_path(out / r.mask_file, &r.mask_bytes);
+  r.stats = f.stats;
+  write_text_atomic(sidecar_path(out, f.frame), record_json(r).dump(1) + "\n");
+}
+
+// render.json: the run and every complete frame of its key in OUT (a farm's
+// tasks each rewrite it with all the frames finished so far).
+void write_render_json(const fs::path& out, const RunKey& key, const RenderJob& job, const vk::Context& ctx,
+                       const Animation& anim, const RenderSummary& sum) {
+  json j;
+  j["format"] = "innermouth-render";
+  j["version"] = 1;
+  j["innermouth"] = kVersion;
+  j["key"] = key.hash;
+  j["inputs"] = key.json["inputs"];
+  j["options"] = key.json["options"];
+  j["options"]["frames"] = job.frames.empty() ? "all" : job.frames;
+  j["options"]["video"] = job.video.string();
+  j["options"]["audio"] = job.audio.string();
+  j["animation"] = {{"frames", anim.frames()}, {"fps", anim.fps()}};
+  j["device"] = {{"name", ctx.device_name()}, {"driver_version", ctx.props().driverVersion},
+                 {"api_version", {VK_API_VERSION_MAJOR(ctx.props().apiVersion), VK_API_VERSION_MINOR(ctx.props().apiVersion),
+                                  VK_API_VERSION_PATCH(ctx.props().apiVersion)}},
+                 {"cpu_device", ctx.is_cpu()}};
+  j["validation"] = {{"enabled", ctx.validation_enabled()}, {"errors", ctx.validation_errors()}};
+  j["this_run"] = {{"frames", sum.total}, {"rendered", sum.rendered}, {"skipped", sum.skipped},
+                   {"seconds", sum.seconds}, {"fps", sum.fps}};
+  json frames = json::array();
+  for (int f = 0; f < anim.frames(); ++f) {
+    const std::optional<FrameRecord> r = read_record(sidecar_path(out, f));
+    if (!r || r->key != key.hash) continue;
+    json e;
+    e["frame"] = f;
+    e["file"] = r->file;
+    e["mask"] = r->mask_file;
+    e["xxh3"] = r->file_xxh3;
+    e["stats"] = r->stats;
+    frames.push_back(e);
+  }
+  j["frames"] = frames;
+  write_text_atomic(out / "render.json", j.dump(1) + "\n");
+}
+
+}  // namespace
+
+RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress& progress) {
+  if (job.out.empty()) throw UsageError("--out: required");
+  if (job.inputs.mouth_db.empty() && job.detail)
+    throw UsageError("--mouth-db: required (or a dataset with a mouth-db/, or --no-detail)");
+  if (!job.video.empty() && job.video.extension() != ".mp4")
+    throw UsageError("--video: expected a .mp4 file name, got \"" + job.video.string() + "\"");
+  std::error_code ec;
+  if (fs::exists(job.out, ec) && !fs::is_directory(job.out, ec))
+    throw UsageError("--out: " + job.out.string() + " exists and is not a directory");
+  fs::create_directories(job.out, ec);
+  if (ec) throw InputError(where(job.out.string(), "", "cannot create the output directory: " + ec.message()));
+
+  const auto t0 = Clock::now();
+  InputFiles files = job.inputs;
+  files.syllables = syllable_file(job);
+  const std::unique_ptr<SceneInputs> in = load_scene_inputs(files);
+  const std::vector<int> frames = parse_frame_range(job.frames, in->anim.frames());
+
+  vk::Context ctx(context_options(job.device));
+  const RunKey key = run_key(job, files, ctx);
+  Existing have = scan(job.out, key);
+  if (!have.foreign.empty()) {
+    const FrameRecord& r = have.foreign.front();
+    if (!job.force)
+      throw UsageError(where(job.out.string(), "",
+                             std::to_string(have.foreign.size()) + " frame(s) (frame " + std::to_string(r.frame) +
+                                 " first) were rendered with other inputs or options (" +
+                                 describe_key_change(r.key_json, key.json) +
+                                 "); give --force to replace them, or another --out"));
+    remove_foreign(job.out, have.foreign);
+    tell(say, format("innermouth render: removed %zu frame(s) of another render from %s (--force)", have.foreign.size(),
+                     job.out.c_str()));
+  }
+  for (const char* sub : {"frames", "mask", "meta"}) fs::create_directories(job.out / sub, ec);
+
+  // The database: loaded, handed to the device, and (Vulkan) dropped from the
+  // host, so the run holds it about once.
+  std::unique_ptr<MouthDb> db;
+  std::unique_ptr<Detailer> det;
+  const int todo = int(std::count_if(frames.begin(), frames.end(), [&](int f) { return !have.complete.count(f); }));
+  if (job.detail && todo > 0) {
+    db = std::make_unique<MouthDb>(load_mouth_db(files.mouth_db));
+    if (db->width != in->db_width || db->height != in->db_height)
+      throw InputError(where(files.mouth_db.string(), "width", "the database's images changed size while loading"));
+    det = std::make_unique<Detailer>(job.cpu ? nullptr : &ctx, *db, job.cpu ? Backend::Cpu : Backend::Vulkan);
+    if (!job.cpu) db.reset();
+  }
+  std::unique_ptr<preview::Scene> scene;
+  if (todo > 0)
+    scene = std::make_unique<preview::Scene>(ctx, in->anim, in->teeth, in->tongue_db, in->plan, in->wall,
+                                             in->scene_options(job.width, job.height));
+  std::unique_ptr<MouthWarp> warp;
+  if (job.detail && todo > 0) warp = std::make_unique<MouthWarp>(job.cpu ? nullptr : &ctx);
+  tell(say, format("innermouth render: %zu frame(s) of %s (%d complete already), %dx%d on %s; ready in %.1f s",
+                   frames.size(), files.animation.c_str(), int(frames.size()) - todo, job.width, job.height,
+                   ctx.device_name().c_str(), std::chrono::duration<double>(Clock::now() - t0).count()));
+
+  // Host threads: writers (any order) and the video encoder (frame order).
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  const int writers = job.threads > 0 ? job.threads : int(std::min(4u, cores));
+  FirstError err;
+  BoundedQueue<std::shared_ptr<const Finished>> write_q(size_t(writers) + 1);
+  BoundedQueue<std::pair<int, std::shared_ptr<const Finished>>> video_q(4);
+  std::vector<std::thread> pool;
+  for (int i = 0; i < writers; ++i)
+    pool.emplace_back([&] {
+      while (auto f = write_q.pop()) {
+        if (err.any()) continue;
+        try {
+          write_frame(job.out, key, job.format, **f);
+        } catch (...) {
+          err.set(std::current_exception());
+        }
+      }
+    });
+  std::unique_ptr<video::Mp4Writer> mp4;
+  std::thread encoder;
+  if (!job.video.empty()) {
+    video::EncodeOptions eo;
+    eo.fps = in->anim.fps();
+    eo.audio = job.audio;
+    mp4 = std::make_unique<video::Mp4Writer>(job.video, job.width, job.height, eo);
+    encoder = std::thread([&] {
+      while (auto item = video_q.pop()) {
+        if (err.any()) continue;
+        try {
+          if (item->second) {
+            mp4->add(item->second->colour, frame_file(item->first, job.format));
+          } else {  // complete before this run: read back
+            const fs::path p = job.out / frame_file(item->first, job.format);
+            mp4->add(job.format == FrameFormat::Exr ? read_exr_colour(p) : read_image(p), p.string());
+          }
+        } catch (...) {
+          err.set(std::current_exception());
+        }
+      }
+    });
+  }
+  auto stop_threads = [&] {
+    write_q.close();
+    video_q.close();
+    for (auto& t : pool) t.join();
+    if (encoder.joinable()) encoder.join();
+  };
+
+  RenderSummary sum;
+  sum.total = int(frames.size());
+  sum.device = ctx.device_name();
+  const auto tl = Clock::now();
+  try {
+    for (size_t k = 0; k < frames.size(); ++k) {
+      const int f = frames[k];
+      RenderProgress pr;
+      pr.frame = f;
+      if (have.complete.count(f)) {
+        ++sum.skipped;
+        pr.skipped = true;
+        if (mp4) video_q.push({f, nullptr});
+      } else {
+        auto fin = std::make_shared<Finished>();
+        fin->frame = f;
+        json& st = fin->stats;
+        auto t = Clock::now();
+        preview::SceneFrame sf = scene->render(f, job.view);
+        st["raster_ms"] = ms_since(t);
+        st["raster_gpu_ms"] = sf.raster.gpu_ms;
+        st["mask_pixels"] = sf.mask_pixels;
+        if (job.detail && sf.mask_pixels > 0) {
+          t = Clock::now();
+          double gpu = 0;
+          const Rgba8Image crop = warp->crop(sf.raster.colour, sf.align, &gpu);
+          const std::vector<uint8_t> crop_mask = warp->crop_mask(sf.mask, job.width, job.height, sf.align, &gpu);
+          st["crop_ms"] = ms_since(t);
+          st["crop_gpu_ms"] = gpu;
+          DetailStats ds;
+          DetailOptions dopt;
+          dopt.seamless = job.seamless;
+          t = Clock::now();
+          const Rgba8Image detailed = det->run(crop, crop_mask, dopt, nullptr, &ds);
+          st["detail_ms"] = ms_since(t);
+          st["searched_patches"] = ds.searched;
+          st["search_ms"] = ds.search_ms;
+          st["search_gpu_ms"] = ds.search_gpu_ms;
+          st["blend_ms"] = ds.blend_ms;
+          st["blend_gpu_ms"] = ds.blend_gpu_ms;
+          st["poisson_ms"] = ds.poisson_ms;
+          st["poisson_gpu_ms"] = ds.poisson_gpu_ms;
+          st["poisson_cycles"] = ds.poisson_iterations;
+          st["poisson_error_estimate"] = ds.poisson_error_estimate;
+          st["poisson_unknowns"] = ds.poisson_unknowns;
+          t = Clock::now();
+          gpu = 0;
+          PasteResult pasted = warp->paste(sf.raster.colour, detailed, crop_mask, sf.align, &gpu);
+          st["paste_ms"] = ms_since(t);
+          st["paste_gpu_ms"] = gpu;
+          fin->colour = std::move(pasted.frame);
+          fin->alpha = std::move(pasted.alpha);
+        } else {
+          fin->colour = std::move(sf.raster.colour);
+          fin->alpha = sf.mask;
+          if (!job.detail) st["detail"] = false;
+        }
+        if (job.format == FrameFormat::Exr) {
+          fin->ids = std::move(sf.raster.ids);
+          fin->depth = std::move(sf.raster.depth);
+        }
+        check_validation(ctx);  // a validation error stops the run here, after the frames before it
+        ++sum.rendered;
+        std::shared_ptr<const Finished> done = std::move(fin);
+        write_q.push(done);
+        if (mp4) video_q.push({f, done});
+      }
+      err.rethrow();
+      const double secs = std::chrono::duration<double>(Clock::now() - tl).count();
+      pr.done = int(k + 1);
+      pr.total = sum.total;
+      pr.fps = sum.rendered > 0 && secs > 0 ? sum.rendered / secs : 0;
+      const int left = int(std::count_if(frames.begin() + long(k) + 1, frames.end(),
+                                         [&](int g) { return !have.complete.count(g); }));
+      pr.eta_s = pr.fps > 0 ? left / pr.fps : (left == 0 ? 0 : -1);
+      if (progress) progress(pr);
+    }
+  } catch (...) {
+    stop_threads();  // every frame finished so far reaches its files
+    throw;
+  }
+  stop_threads();
+  err.rethrow();
+  if (mp4) mp4->finish();
+  sum.seconds = std::chrono::duration<double>(Clock::now() - tl).count();
+  sum.fps = sum.rendered > 0 && sum.seconds > 0 ? sum.rendered / sum.seconds : 0;
+  check_validation(ctx);
+  write_render_json(job.out, key, job, ctx, in->anim, sum);
+  return sum;
+}
+
+}  // namespace im::pipeline
