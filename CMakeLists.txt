@@ -119,6 +119,11 @@ innermouth_layer(teeth DEPS core formats PRIVATE_LIBS dlib::dlib)
 innermouth_layer(model DEPS core formats tonguedb teeth)  # tonguedb: what a tongue pixel is and its luma
 innermouth_layer(raster DEPS core vk formats)
 innermouth_layer(composite DEPS core mouthdb)
+# The mouth crop/paste references must compute their coordinates with
+# separate IEEE multiplies and adds, as the shaders do (`precise`): GCC's
+# default for C++ (-ffp-contract=fast) would fuse them into FMAs wherever the
+# target has them (INNERMOUTH_NATIVE).
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/composite/mouth_warp.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 innermouth_layer(synth DEPS core formats phonetics mouthdb tonguedb)
 innermouth_layer(example DEPS core mouthdb)
 innermouth_layer(video DEPS core LIBS PkgConfig::FFMPEG)
