@@ -118,7 +118,7 @@ innermouth_layer(detail DEPS core vk mouthdb LIBS Eigen3::Eigen)
 innermouth_layer(teeth DEPS core formats PRIVATE_LIBS dlib::dlib)
 innermouth_layer(model DEPS core formats tonguedb teeth)  # tonguedb: what a tongue pixel is and its luma
 innermouth_layer(raster DEPS core vk formats)
-innermouth_layer(composite DEPS core mouthdb)
+innermouth_layer(composite DEPS core vk mouthdb)
 # The mouth crop/paste references must compute their coordinates with
 # separate IEEE multiplies and adds, as the shaders do (`precise`): GCC's
 # default for C++ (-ffp-contract=fast) would fuse them into FMAs wherever the
