@@ -85,7 +85,11 @@ RunKey make_run_key(nlohmann::ordered_json inputs, nlohmann::ordered_json option
   RunKey k;
   k.json["inputs"] = std::move(inputs);
   k.json["options"] = std::move(options);
-  const std::string s = k.json.dump();
+  // The bytes decide, not where they were read from: a farm's nodes may see
+  // the same files under other paths.
+  nlohmann::ordered_json h = k.json;
+  for (auto& [name, v] : h["inputs"].items()) v.erase("path");
+  const std::string s = h.dump();
   k.hash = hash_bytes(s.data(), s.size());
   return k;
 }
@@ -232,9 +236,15 @@ Rgba8Image read_exr_colour(const fs::path& path) {
   const OIIO::ImageSpec& s = in->spec();
   if (s.nchannels < 4 || s.width <= 0 || s.height <= 0 || int64_t(s.width) * s.height > kMaxImagePixels)
     throw InputError(where(path.string(), "", "not a render's EXR (expected R, G, B, A)"));
-  std::vector<float> px(size_t(s.width) * s.height * 4);
-  if (!in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px.data()))
+  // R, G, B, A by name (EXR files keep their channels in name order).
+  const int ci[4] = {s.channelindex("R"), s.channelindex("G"), s.channelindex("B"), s.channelindex("A")};
+  if (*std::min_element(ci, ci + 4) < 0) throw InputError(where(path.string(), "", "not a render's EXR (expected R, G, B, A)"));
+  std::vector<float> all(size_t(s.width) * s.height * size_t(s.nchannels));
+  if (!in->read_image(0, 0, 0, s.nchannels, OIIO::TypeDesc::FLOAT, all.data()))
     throw InputError(where(path.string(), "", "cannot read the EXR: " + in->geterror()));
+  std::vector<float> px(size_t(s.width) * s.height * 4);
+  for (size_t i = 0; i < size_t(s.width) * s.height; ++i)
+    for (int c = 0; c < 4; ++c) px[i * 4 + c] = all[i * size_t(s.nchannels) + size_t(ci[c])];
   Rgba8Image img(s.width, s.height);
   for (size_t i = 0; i < size_t(s.width) * s.height; ++i) {
     for (int c = 0; c < 3; ++c) img.px[i * 4 + c] = linear_to_srgb8(px[i * 4 + c]);

@@ -23,8 +23,9 @@ std::string hash_bytes(const void* data, size_t size);
 std::string frame_stem(int frame);
 
 // What made a frame: {"inputs": {name: {"path", "bytes", "xxh3"}}, "options":
-// {...}} and the XXH3 of its compact dump. Two runs share a key exactly when
-// they would write the same bytes.
+// {...}} and the XXH3 of its compact dump without the paths (the same files
+// elsewhere give the same key). Two runs share a key exactly when they would
+// write the same bytes.
 struct RunKey {
   nlohmann::ordered_json json;
   std::string hash;

@@ -390,8 +390,9 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
         if (job.detail && sf.mask_pixels > 0) {
           t = Clock::now();
           double gpu = 0;
-          const Rgba8Image crop = warp->crop(sf.raster.colour, sf.align, &gpu);
-          const std::vector<uint8_t> crop_mask = warp->crop_mask(sf.mask, job.width, job.height, sf.align, &gpu);
+          const MouthWarp::Crop cropped = warp->crop(sf.raster.colour, sf.mask, sf.align, &gpu);
+          const Rgba8Image& crop = cropped.image;
+          const std::vector<uint8_t>& crop_mask = cropped.mask;
           st["crop_ms"] = ms_since(t);
           st["crop_gpu_ms"] = gpu;
           DetailStats ds;
