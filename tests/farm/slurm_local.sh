@@ -1,0 +1,177 @@
+#!/usr/bin/env bash
+# A throw-away single-node Slurm on this machine, everything inside DIR, for
+# the suite's farm tests (tests/test_farm.cpp). Run as root.
+#
+#   tests/farm/slurm_local.sh start DIR   # munged + slurmctld + slurmd; waits for the node to be idle
+#   tests/farm/slurm_local.sh stop DIR    # cancels the jobs, stops every daemon it started (pid files)
+#   tests/farm/slurm_local.sh logs DIR    # the tails of the daemons' logs
+#
+# After start, `export SLURM_CONF=DIR/slurm.conf` (DIR/env.sh does it) makes
+# sbatch/squeue/scontrol talk to this instance only: its ports are free ones
+# picked at start, and munge's socket is DIR/munge/munge.socket (AuthInfo).
+# A failed start stops what it had started.
+set -euo pipefail
+
+usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; }
+
+# A TCP port in 20000..29999 nobody listens on (below the kernel's ephemeral
+# range, so outgoing connections cannot take it either), skipping $1.
+free_port() {
+  local used p
+  used=$(awk 'NR > 1 { split($2, a, ":"); print strtonum("0x" a[2]) }' /proc/net/tcp /proc/net/tcp6 2>/dev/null | sort -u)
+  for _ in $(seq 200); do
+    p=$((20000 + RANDOM % 10000))
+    [ "$p" != "${1:-}" ] && ! grep -qx "$p" <<<"$used" && { echo "$p"; return; }
+  done
+  echo "slurm_local: no free port found" >&2
+  return 1
+}
+
+# Whether pid $1 runs and is named $2 (a zombie or a reused pid is not ours).
+alive() {
+  [ "$(cat "/proc/$1/comm" 2>/dev/null)" = "$2" ] && [ "$(awk '{ print $3 }' "/proc/$1/stat" 2>/dev/null)" != Z ]
+}
+
+# Stops the daemon named $2 whose pid is in file $1 (TERM, then KILL after 5 s).
+kill_pidfile() {
+  local f=$1 name=$2 pid
+  [ -s "$f" ] || return 0
+  pid=$(cat "$f")
+  if alive "$pid" "$name"; then
+    kill "$pid" 2>/dev/null || true
+    for _ in $(seq 50); do alive "$pid" "$name" || break; sleep 0.1; done
+    alive "$pid" "$name" && kill -9 "$pid" 2>/dev/null || true
+  fi
+  rm -f "$f"
+}
+
+# slurmstepd processes of this instance (they inherit SLURM_CONF from our
+# slurmd and outlive it by design), with all their descendants: the jobs.
+stepds() {
+  local conf=$1 p roots=""
+  for p in /proc/[0-9]*; do
+    [ "$(cat "$p/comm" 2>/dev/null)" = slurmstepd ] || continue
+    { tr '\0' '\n' <"$p/environ"; } 2>/dev/null | grep -qx "SLURM_CONF=$conf" && roots+=" ${p#/proc/}"
+  done
+  [ -n "$roots" ] || return 0
+  ps -e -o pid=,ppid= | awk -v roots="$roots" '
+    BEGIN { n = split(roots, r, " "); for (i = 1; i <= n; i++) keep[r[i]] = 1 }
+    { parent[$1] = $2 }
+    END { do { more = 0; for (p in parent) if (!(p in keep) && (parent[p] in keep)) { keep[p] = 1; more = 1 } } while (more)
+          for (p in keep) print p }'
+}
+
+stop() {
+  local d=$1 conf=$1/slurm.conf pids left p
+  [ -d "$d" ] || return 0
+  if [ -f "$conf" ] && [ -s "$d/run/slurmctld.pid" ]; then
+    SLURM_CONF=$conf timeout 5 scancel --quiet --full --user=root >/dev/null 2>&1 || true
+    for _ in $(seq 30); do
+      [ -z "$(SLURM_CONF=$conf timeout 3 squeue -h -o %i 2>/dev/null)" ] && break
+      sleep 0.2
+    done
+  fi
+  kill_pidfile "$d/run/slurmd.pid" slurmd
+  kill_pidfile "$d/run/slurmctld.pid" slurmctld
+  pids=$(stepds "$conf")  # only when the jobs could not be cancelled
+  if [ -n "$pids" ]; then
+    kill $pids 2>/dev/null || true
+    for _ in $(seq 20); do
+      left=""
+      for p in $pids; do [ "$(awk '{ print $3 }' "/proc/$p/stat" 2>/dev/null || echo Z)" = Z ] || left+=" $p"; done
+      [ -n "$left" ] || break
+      sleep 0.1
+    done
+    [ -z "$left" ] || kill -9 $left 2>/dev/null || true
+  fi
+  kill_pidfile "$d/run/munged.pid" munged
+}
+
+logs() {
+  local d=$1 f
+  for f in "$d"/log/*.log; do
+    [ -f "$f" ] || continue
+    echo "== $f (last 30 lines)"
+    tail -n 30 "$f"
+  done
+}
+
+start() {
+  local d=$1 host hw ctld_port slurmd_port state
+  mkdir -p "$d"
+  d=$(cd "$d" && pwd)
+  STARTING=$d  # global: the EXIT trap runs after start's locals are gone
+  trap 'rc=$?; [ $rc -eq 0 ] || { echo "slurm_local: start failed; logs:" >&2; logs "$STARTING" >&2; stop "$STARTING"; }; exit $rc' EXIT
+  mkdir -p "$d/munge" "$d/run" "$d/log" "$d/state" "$d/spool"
+  chmod 755 "$d/munge"  # the key inside is 0400; the socket must be reachable
+
+  # munge: a fresh key, and munged on its own socket, pid, log and seed files.
+  dd if=/dev/urandom of="$d/munge/munge.key" bs=1024 count=1 status=none
+  chmod 400 "$d/munge/munge.key"
+  munged --force --socket="$d/munge/munge.socket" --key-file="$d/munge/munge.key" \
+    --pid-file="$d/run/munged.pid" --log-file="$d/log/munged.log" --seed-file="$d/munge/munged.seed"
+  for _ in $(seq 50); do [ -S "$d/munge/munge.socket" ] && break; sleep 0.1; done
+  munge -n --socket="$d/munge/munge.socket" | unmunge --socket="$d/munge/munge.socket" >/dev/null
+
+  # slurm.conf: this machine as its one node, with its real CPUs and memory.
+  host=$(hostname -s)
+  hw=$(slurmd -C | sed -n 's/^NodeName=[^ ]* //p' | head -n 1)  # CPUs=.. Boards=.. ... RealMemory=..
+  ctld_port=$(free_port)
+  slurmd_port=$(free_port "$ctld_port")
+  cat >"$d/slurm.conf" <<EOF
+# Generated by tests/farm/slurm_local.sh for a throw-away test instance.
+ClusterName=imfarm
+SlurmctldHost=$host(127.0.0.1)
+SlurmctldPort=$ctld_port
+SlurmdPort=$slurmd_port
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+CredType=cred/munge
+AuthInfo=socket=$d/munge/munge.socket
+StateSaveLocation=$d/state
+SlurmdSpoolDir=$d/spool
+SlurmctldPidFile=$d/run/slurmctld.pid
+SlurmdPidFile=$d/run/slurmd.pid
+SlurmctldLogFile=$d/log/slurmctld.log
+SlurmdLogFile=$d/log/slurmd.log
+SlurmctldDebug=info
+SlurmdDebug=info
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+JobCompType=jobcomp/none
+MpiDefault=none
+SwitchType=switch/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_Core
+SchedulerType=sched/builtin
+SchedulerParameters=sched_interval=1
+PropagateResourceLimits=NONE
+MailProg=/bin/true
+ReturnToService=2
+NodeName=$host NodeAddr=127.0.0.1 $hw State=UNKNOWN
+PartitionName=farm Nodes=$host Default=YES MaxTime=INFINITE State=UP
+EOF
+  echo "export SLURM_CONF=$d/slurm.conf" >"$d/env.sh"
+  export SLURM_CONF=$d/slurm.conf
+
+  slurmctld -f "$SLURM_CONF"
+  slurmd -f "$SLURM_CONF"
+  for _ in $(seq 150); do
+    state=$(timeout 3 sinfo -h -n "$host" -o %T 2>/dev/null || true)
+    [ "$state" = idle ] && break
+    sleep 0.2
+  done
+  [ "$state" = idle ] || { echo "slurm_local: node $host is '${state:-unreachable}', not idle, after 30 s" >&2; return 1; }
+  echo "slurm_local: up in $d (SLURM_CONF=$SLURM_CONF, slurmctld :$ctld_port, slurmd :$slurmd_port)"
+}
+
+case "${1:-}" in
+  start) [ $# -eq 2 ] || { usage >&2; exit 2; }; start "$2" ;;
+  stop) [ $# -eq 2 ] || { usage >&2; exit 2; }; stop "$2" ;;
+  logs) [ $# -eq 2 ] || { usage >&2; exit 2; }; logs "$2" ;;
+  -h | --help) usage ;;
+  *) usage >&2; exit 2 ;;
+esac
