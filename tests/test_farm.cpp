@@ -243,11 +243,6 @@ TEST(Farm, SlurmRunsAnArrayAndADependentJob) {
 // same frames; every frame (and mask) must be the same bytes, and so must
 // the farm's MP4 and the one `innermouth encode` makes of the single run.
 TEST(Farm, RenderOnTheFarmMatchesOneProcess) {
-  // (Without a render subcommand, CLI11 answers `render --help` with the
-  // top-level help and exit 0, so the usage line must name render.)
-  std::string help;
-  const bool has_render = im::test::run_shell(q(kCli) + " render --help | grep -q '^Usage: .* render'", help) == 0;
-  if (!has_render) GTEST_SKIP() << "innermouth render not built yet";
   ASSERT_EQ(::geteuid(), 0u) << "the local Slurm runs as root (SlurmUser=root)";
   im::test::TempDir t("farm-render");
   const fs::path ds = t.path() / "ds", farm = t.path() / "farm", single = t.path() / "single";
