@@ -44,4 +44,9 @@ void bench_db_load(const Options& opt, nlohmann::json& results, const std::strin
 // Issue 5: the inner-mouth raster pass on the synthetic speaker, every frame.
 void bench_raster(const Options& opt, nlohmann::json& results, int width, int height);
 
+// Issue 11: `innermouth render` end to end (a child process) beside the
+// raster-only render; `dataset`: a make-dataset directory (empty: generate
+// the full default one, N = 2,213).
+void bench_render(const Options& opt, nlohmann::json& results, const std::string& dataset, int width, int height);
+
 }  // namespace im::bench

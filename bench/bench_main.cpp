@@ -45,6 +45,15 @@ int main(int argc, char** argv) {
   int ra_w = 1280, ra_h = 720;
   ra->add_option("--width", ra_w, "Frame width")->capture_default_str()->check(CLI::Range(16, 8192));
   ra->add_option("--height", ra_h, "Frame height")->capture_default_str()->check(CLI::Range(16, 8192));
+  auto* rn = app.add_subcommand("render", "innermouth render end to end on the synthetic speaker (every frame, "
+                                          "1280x720, view 33,0; a child process), beside the raster-only render: "
+                                          "frames/s, stage shares, host overhead, peak RSS against the database");
+  common(rn);
+  std::string rn_dataset;
+  int rn_w = 1280, rn_h = 720;
+  rn->add_option("--dataset", rn_dataset, "A make-dataset directory to render (default: generate the full one)");
+  rn->add_option("--width", rn_w, "Frame width")->capture_default_str()->check(CLI::Range(16, 8192));
+  rn->add_option("--height", rn_h, "Frame height")->capture_default_str()->check(CLI::Range(16, 8192));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -73,6 +82,7 @@ int main(int argc, char** argv) {
     if (*pl) bench::bench_plan(opt, doc["results"]);
     if (*dl) bench::bench_db_load(opt, doc["results"], dl_pack, dl_dir);
     if (*ra) bench::bench_raster(opt, doc["results"], ra_w, ra_h);
+    if (*rn) bench::bench_render(opt, doc["results"], rn_dataset, rn_w, rn_h);
     if (!json_path.empty()) write_text_atomic(json_path, doc.dump(2) + "\n");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "innermouth-bench: %s\n", e.what());

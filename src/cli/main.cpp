@@ -81,12 +81,13 @@ int main(int argc, char** argv) {
   std::string demo_out = "out/demo";
   DetailArgs demo_args;
   auto* demo = app.add_subcommand("demo", "The main job on the embedded defaults: generate the synthetic speaker "
-                                          "(DIR/dataset, as make-dataset; see DIR/dataset/contact.png), its tongue schedule (DIR/plan.json) and the "
-                                          "inner-mouth preview of every frame (DIR/preview, as `preview --view 33,0`), build the real "
+                                          "(DIR/dataset, as make-dataset; see DIR/dataset/contact.png) and its tongue schedule (DIR/plan.json), "
+                                          "render it whole at 1280x720 from the front (DIR/render/, DIR/render.mp4, as `render "
+                                          "--view 33,0`) with DIR/compare.png (raster | Detailization | full method), build the real "
                                           "dlib example and run `detail` on it (result.png, before-after.png, nnf.csv)");
   demo->add_option("--out", demo_out, "Output directory")->capture_default_str();
   demo->add_option("--device", demo_args.device, "Vulkan device: name substring or index");
-  demo->add_flag("--cpu", demo_args.cpu, "Use the CPU reference implementations instead of Vulkan");
+  demo->add_flag("--cpu", demo_args.cpu, "CPU references for crop, Detailization, Poisson and paste (the raster stays on Vulkan)");
 
   std::vector<cli::Runner> runners = {cli::setup_db(app), cli::setup_dataset(app), cli::setup_plan(app),
                                       cli::setup_teeth(app), cli::setup_preview(app),

@@ -437,9 +437,26 @@ bool VkPoisson::Impl::run(const Rgba8Image& frame, const Rgba8Image& guide, cons
         A(i, pos[size_t(q)]) = a;
       }
     }
+    // Omega made of isolated pixels (a nearly closed mouth cropped by nearest
+    // neighbour: a dotted line) gives coarse cells whose prolongation
+    // columns are dependent (four coarse cells sharing one fine unknown), so
+    // the Galerkin operator is only semi-definite. Its system is consistent
+    // (P^T r lies in the range of P^T A P), so the pseudo-inverse gives the
+    // minimum-norm correction, which is all a coarse level is for.
     const Eigen::LLT<Eigen::MatrixXd> llt(A);
-    if (llt.info() != Eigen::Success) throw std::runtime_error("VkPoisson: coarsest operator is not SPD");
-    const Eigen::MatrixXd Ai = llt.solve(Eigen::MatrixXd::Identity(nc, nc));
+    Eigen::MatrixXd Ai;
+    if (llt.info() == Eigen::Success) {
+      Ai = llt.solve(Eigen::MatrixXd::Identity(nc, nc));
+    } else {
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(A);
+      if (es.info() != Eigen::Success) throw std::runtime_error("VkPoisson: coarsest operator: eigensolver failed");
+      const Eigen::VectorXd ev = es.eigenvalues();
+      const double cut = 1e-9 * std::max(1e-300, ev.cwiseAbs().maxCoeff());
+      if (ev.minCoeff() < -cut) throw std::runtime_error("VkPoisson: coarsest operator is indefinite");
+      Eigen::VectorXd inv(nc);
+      for (int i = 0; i < nc; ++i) inv(i) = ev(i) > cut ? 1.0 / ev(i) : 0.0;
+      Ai = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+    }
     for (int i = 0; i < nc; ++i)
       for (int j = 0; j < nc; ++j) dv[size_t(i) * nc + j] = float(Ai(i, j));
   }

@@ -1,19 +1,81 @@
 #include "pipeline/demo.h"
 
+#include <algorithm>
 #include <cstdio>
+#include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "core/image.h"
 #include "example/dlib_example.h"
 #include "phonetics/planner.h"
 #include "phonetics/syllables.h"
+#include "pipeline/inputs.h"
 #include "pipeline/detail_job.h"
-#include "pipeline/preview_job.h"
+#include "pipeline/render_job.h"
+#include "pipeline/render_files.h"
 #include "synth/dataset.h"
 #include "synth/sentence.h"
 #include "tonguedb/schedule.h"
 #include "tonguedb/tongue_db.h"
 
 namespace im::pipeline {
+
+namespace {
+
+// The `n` frames with the widest mouth opening, at least 8 frames apart, in
+// frame order.
+std::vector<int> widest_frames(const std::filesystem::path& dataset, int n) {
+  const Animation anim = load_animation(dataset / "animation.glb", dataset / "landmarks.json");
+  std::vector<int> order(size_t(anim.frames()));
+  for (int f = 0; f < anim.frames(); ++f) order[size_t(f)] = f;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return anim.mouth_open_area(a) > anim.mouth_open_area(b); });
+  std::vector<int> pick;
+  for (int f : order) {
+    if (int(pick.size()) >= n) break;
+    if (std::all_of(pick.begin(), pick.end(), [&](int g) { return std::abs(g - f) >= 8; })) pick.push_back(f);
+  }
+  std::sort(pick.begin(), pick.end());
+  return pick;
+}
+
+// Rows = frames, columns = the renders in `dirs`: each cell the region
+// around the mouth (the bounding box of the last render's masks, padded),
+// magnified 2x, under a title row.
+Rgba8Image compare_sheet(const std::vector<std::filesystem::path>& dirs, const std::vector<int>& frames,
+                         const std::vector<std::string>& titles) {
+  int x0 = 1 << 30, y0 = 1 << 30, x1 = -1, y1 = -1, w = 0, h = 0;
+  for (int f : frames) {
+    const Rgba8Image m = read_image(dirs.back() / "mask" / (frame_stem(f) + ".png"));
+    w = m.width;
+    h = m.height;
+    for (int y = 0; y < m.height; ++y)
+      for (int x = 0; x < m.width; ++x)
+        if (m.at(x, y)[0] > 0) x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
+  }
+  if (x1 < 0) x0 = 0, y0 = 0, x1 = w - 1, y1 = h - 1;
+  const int pad = 24;
+  x0 = std::max(0, x0 - pad), y0 = std::max(0, y0 - pad), x1 = std::min(w - 1, x1 + pad), y1 = std::min(h - 1, y1 + pad);
+  const int cw = (x1 - x0 + 1) * 2, ch = (y1 - y0 + 1) * 2, gap = 6, title = 28;
+  cv::Mat sheet(title + int(frames.size()) * (ch + gap), int(dirs.size()) * (cw + gap) - gap, CV_8UC4,
+                cv::Scalar(30, 30, 30, 255));
+  for (size_t c = 0; c < dirs.size(); ++c) {
+    cv::putText(sheet, titles[c], cv::Point(int(c) * (cw + gap) + 6, 20), cv::FONT_HERSHEY_SIMPLEX, 0.55,
+                cv::Scalar(235, 235, 235, 255), 1, cv::LINE_AA);
+    for (size_t r = 0; r < frames.size(); ++r) {
+      Rgba8Image img = read_image(dirs[c] / "frames" / (frame_stem(frames[r]) + ".png"));
+      cv::Mat src(img.height, img.width, CV_8UC4, img.px.data());
+      cv::Mat cell;
+      cv::resize(src(cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1)), cell, cv::Size(cw, ch), 0, 0, cv::INTER_NEAREST);
+      cell.copyTo(sheet(cv::Rect(int(c) * (cw + gap), title + int(r) * (ch + gap), cw, ch)));
+    }
+  }
+  Rgba8Image out(sheet.cols, sheet.rows);
+  std::copy(sheet.data, sheet.data + out.px.size(), out.px.begin());
+  return out;
+}
+
+}  // namespace
 
 void run_demo(const DemoJob& job, const Say& say_line) {
   auto say = [&](const std::string& s) { tell(say_line, s); };
@@ -38,19 +100,42 @@ void run_demo(const DemoJob& job, const Say& say_line) {
   for (const auto& c : plan.combinations) names += (names.empty() ? "" : ", ") + c.name;
   say("innermouth: tongue schedule " + (dir / "plan.json").string() + " (" + names + ")");
 
-  // The quasi-3D inner mouth rasterised inside the animated face (paper 5).
-  if (job.cpu) {
-    say("innermouth: --cpu: the inner-mouth preview is skipped (the raster pass runs on Vulkan only)");
-  } else {
-    PreviewJob pj;
-    pj.inputs = dataset_files(dopt.out);
-    pj.out = dir / "preview";
-    pj.view = {true, 33, 0};  // the head is turned 33 degrees while it speaks: look at it from the front
-    pj.device = job.device;
-    pj.force = true;
-    run_preview(pj);
-    say("innermouth: inner-mouth preview of every frame in " + pj.out.string() + " (colour/, mask/, mouth/, ...)");
-  }
+  // The whole method on every frame (paper Fig. 3), from the front of the
+  // turned head, as frames and a video.
+  RenderJob rj;
+  rj.inputs = dataset_files(dopt.out);
+  rj.out = dir / "render";
+  rj.view = {true, 33, 0};  // the head is turned 33 degrees while it speaks: look at it from the front
+  rj.video = dir / "render.mp4";
+  rj.cpu = job.cpu;
+  rj.device = job.device;
+  rj.force = true;  // the dataset was just regenerated
+  const RenderSummary rs = run_render(rj, say_line, [&](const RenderProgress& p) {
+    if (p.done % 10 == 0 || p.done == p.total)
+      say(format("render: frame %d/%d, %.2f fps, ETA %.0f s", p.done, p.total, p.fps, p.eta_s));
+  });
+  say(format("innermouth: %d frames rendered (%.2f fps on %s) in %s, video %s", rs.rendered, rs.fps, rs.device.c_str(),
+             rj.out.c_str(), rj.video.c_str()));
+
+  // Fig. 10 for this speaker: raster | Detailization | + Poisson.
+  const std::vector<int> rows = widest_frames(dopt.out, job.compare_frames);
+  RenderJob raster = rj, noseam = rj;
+  raster.out = dir / "compare" / "raster";
+  raster.detail = false;
+  noseam.out = dir / "compare" / "no-seamless";
+  noseam.seamless = false;
+  std::string spec;
+  for (int f : rows) spec += (spec.empty() ? "" : ",") + std::to_string(f);
+  raster.frames = noseam.frames = spec;
+  raster.video.clear();
+  noseam.video.clear();
+  run_render(raster);
+  run_render(noseam);
+  write_image_atomic(dir / "compare.png",
+                     compare_sheet({raster.out, noseam.out, rj.out}, rows,
+                                   {"raster (the speaker's teeth, lit)", "Detailization, no Poisson", "full method"}));
+  say("innermouth: " + (dir / "compare.png").string() + ": frames " + spec +
+      " as the raster, after Detailization, and after the full method");
 
   // Detailization of the real example (paper 6).
   DetailJob dj;

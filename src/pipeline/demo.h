@@ -11,14 +11,19 @@ namespace im::pipeline {
 struct DemoJob {
   std::filesystem::path out = "out/demo";
   std::string device;
-  bool cpu = false;  // CPU references for Detailization; the raster preview (Vulkan only) is skipped
+  bool cpu = false;  // CPU references for crop, Detailization, Poisson and paste (the raster stays on Vulkan)
+  int compare_frames = 4;  // rows of compare.png
 };
 
-// Writes into `out`: the real dlib example (mouth-db/, query.png, mask.png),
-// the synthetic speaker (dataset/, regenerated), its tongue schedule
-// (plan.json), the inner-mouth preview of every frame from the front
-// (preview/, as `preview --view 33,0`) and Detailization of the example
-// (result.png, before-after.png, nnf.csv). Throws like the stages do.
+// Writes into `out`: the real dlib example (mouth-db/, query.png, mask.png)
+// and its Detailization (result.png, before-after.png, nnf.csv); the
+// synthetic speaker (dataset/, regenerated) and its tongue schedule
+// (plan.json); the whole method on every frame at 1280x720 from the paper's
+// 33 degree view (render/, as `render --dataset dataset --view 33,0`, and
+// render.mp4); and compare.png: the mouths of a few of the widest-open
+// frames as the raster alone, after Detailization without the seamless
+// transition, and after the full method (the paper's Fig. 10 for this
+// speaker). Throws like the stages do.
 void run_demo(const DemoJob& job, const Say& say = {});
 
 }  // namespace im::pipeline

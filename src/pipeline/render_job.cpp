@@ -154,6 +154,9 @@ RunKey run_key(const RenderJob& job, const InputFiles& f, const vk::Context& ctx
   opt["device"] = ctx.device_name();
   opt["driver_version"] = ctx.props().driverVersion;
   opt["innermouth"] = kVersion;
+  // The program's own bytes: a rebuilt innermouth may make other pixels, so
+  // its frames never count as another build's.
+  opt["build"] = hash_path("/proc/self/exe");
   return make_run_key(std::move(in), std::move(opt));
 }
 
