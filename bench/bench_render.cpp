@@ -120,40 +120,56 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
     // Per-stage device time (medians over frames) and the frame loop's wall time.
     const char* stages[] = {"raster_gpu_ms", "crop_gpu_ms", "search_gpu_ms", "blend_gpu_ms", "poisson_gpu_ms",
                             "paste_gpu_ms"};
+    // The same stages' wall times (the host waits for each submit, so a
+    // stage's wall time is its device time plus its own uploads, downloads
+    // and set-up).
+    const char* walls[] = {"raster_ms", "crop_ms", "search_ms", "blend_ms", "poisson_ms", "paste_ms"};
     std::map<std::string, std::vector<double>> per;
-    std::vector<double> device_sum, detail_ms, searched;
+    std::vector<double> device_sum, wall_sum, detail_ms, searched;
     for (const auto& f : fj["frames"]) {
-      double sum = 0;
+      double sum = 0, ws = 0;
       for (const char* s : stages) {
         const double v = f["stats"].value(s, 0.0);
         per[s].push_back(v);
         sum += v;
       }
+      for (const char* s : walls) {
+        const double v = f["stats"].value(s, 0.0);
+        per[s].push_back(v);
+        ws += v;
+      }
       device_sum.push_back(sum);
+      wall_sum.push_back(ws);
       detail_ms.push_back(f["stats"].value("detail_ms", 0.0));
       searched.push_back(f["stats"].value("searched_patches", 0.0));
     }
     const int n = int(fj["frames"].size());
     const double loop_s = fj["this_run"]["seconds"].get<double>();
     const double wall_ms = 1000.0 * loop_s / std::max(1, n);
-    double dev_total = 0;
+    double dev_total = 0, stage_wall_total = 0;
     for (double v : device_sum) dev_total += v;
-    const double dev_ms = dev_total / std::max(1, n);
+    for (double v : wall_sum) stage_wall_total += v;
+    const double dev_ms = dev_total / std::max(1, n), stage_wall_ms = stage_wall_total / std::max(1, n);
     const double raster_fps = rj["this_run"]["fps"].get<double>();
     std::printf("render %s, N = %d, %d frames on %s (rep %d):\n", size.c_str(), N, n,
                 fj["device"]["name"].get<std::string>().c_str(), rep + 1);
     std::printf("  end to end: %.2f frames/s (frame loop %.1f s; process %.1f s incl. loading), %.0f ms a frame wall, "
                 "%.0f ms device (sum of stage timestamps, mean): host overhead %.1f %%\n",
                 n / loop_s, loop_s, e.seconds, wall_ms, dev_ms, 100.0 * (wall_ms / dev_ms - 1));
-    std::printf("  stage shares of device time (median ms a frame):");
+    std::printf("  stages' wall time %.0f ms a frame (mean): the frame loop's own host work (queues, bookkeeping) "
+                "adds %.1f %%\n",
+                stage_wall_ms, 100.0 * (wall_ms / stage_wall_ms - 1));
+    std::printf("  stage shares of wall time (median ms a frame; device timestamps in brackets):");
     nlohmann::json share;
-    for (const char* s : stages) {
+    for (size_t i = 0; i < 6; ++i) {
+      const char* s = walls[i];
       const double m = median(per[s]);
       double tot = 0;
       for (double v : per[s]) tot += v;
-      std::printf(" %s %.1f (%.0f %%)", std::string(s).substr(0, std::string(s).size() - 7).c_str(), m,
-                  100.0 * tot / std::max(1e-9, dev_total));
-      share[s] = {{"median_ms", m}, {"share", tot / std::max(1e-9, dev_total)}};
+      std::printf(" %s %.1f (%.0f %%) [%.1f]", std::string(s).substr(0, std::string(s).size() - 3).c_str(), m,
+                  100.0 * tot / std::max(1e-9, stage_wall_total), median(per[stages[i]]));
+      share[s] = {{"median_ms", m}, {"share", tot / std::max(1e-9, stage_wall_total)},
+                  {"timestamp_median_ms", median(per[stages[i]])}};
     }
     std::printf("\n  raster only (--no-detail, same frames): %.2f frames/s; Detailization only (Detailer::run, median "
                 "%.0f ms): %.2f frames/s; %.0f patches searched a frame (median)\n",
@@ -169,6 +185,8 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
                        {"wall_ms_per_frame", wall_ms},
                        {"device_ms_per_frame", dev_ms},
                        {"host_overhead", wall_ms / dev_ms - 1},
+                       {"stage_wall_ms_per_frame", stage_wall_ms},
+                       {"loop_over_stage_walls", wall_ms / stage_wall_ms - 1},
                        {"stages", share},
                        {"fps_raster_only", raster_fps},
                        {"detail_ms_median", median(detail_ms)},

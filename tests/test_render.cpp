@@ -323,3 +323,35 @@ TEST(Render, BadInputsGetOneLineErrorsAndExitCodes) {
   for (const std::string& e : {r.err})
     EXPECT_EQ(std::count(e.begin(), e.end(), '\n'), 1) << "one line: " << e;
 }
+
+// A validation error (injected at frame 24) stops the run with exit 3 and
+// leaves every frame finished before it complete; the next run resumes.
+TEST(Render, ValidationErrorStopsWithExit3AndKeepsFinishedFrames) {
+  im::test::TempDir t("render9");
+  const fs::path o = t.path() / "o";
+  auto r = run_cli("render -q --dataset \"" + dataset().string() + "\" --size 320x180 --view 33,0 --frames 20-27 --out \"" +
+                       o.string() + "\"",
+                   t.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const fs::path p = t.path() / "p";
+  // The fault variable (render_job.cpp) set for this run only.
+  std::string out;
+  const int rc = im::test::run_shell("INNERMOUTH_VALIDATION=1 VK_LAYER_DUPLICATE_MESSAGE_LIMIT=0 INNERMOUTH_FAULT_VALIDATION_AT=24 " +
+                                         std::string(INNERMOUTH_CLI) + " render -q --dataset \"" + dataset().string() +
+                                         "\" --size 320x180 --view 33,0 --frames 20-27 --out \"" + p.string() + "\"",
+                                     out);
+  EXPECT_EQ(rc, 3) << out;
+  EXPECT_NE(out.find("frame 24"), std::string::npos) << out;
+  EXPECT_NE(out.find("validation"), std::string::npos) << out;
+  for (int f = 20; f <= 23; ++f) {
+    EXPECT_TRUE(fs::exists(p / "meta" / (im::pipeline::frame_stem(f) + ".json"))) << f;
+    EXPECT_TRUE(frame(p, f) == frame(o, f)) << "frame " << f << " finished before the error";
+  }
+  for (int f = 24; f <= 27; ++f) EXPECT_FALSE(fs::exists(p / "meta" / (im::pipeline::frame_stem(f) + ".json"))) << f;
+  r = run_cli("render --dataset \"" + dataset().string() + "\" --size 320x180 --view 33,0 --frames 20-27 --out \"" +
+                  p.string() + "\"",
+              t.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("4 frame(s) rendered, 4 complete already"), std::string::npos) << r.err;
+  expect_same_frames(o, p, 20, 27, "resumed after the validation error");
+}

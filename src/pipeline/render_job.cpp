@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
@@ -27,6 +28,7 @@
 #include "pipeline/render_files.h"
 #include "pipeline/render_warp.h"
 #include "video/encoder.h"
+#include "vk/check.h"
 #include "vk/context.h"
 
 namespace im::pipeline {
@@ -261,6 +263,17 @@ void write_render_json(const fs::path& out, const RunKey& key, const RenderJob& 
   write_text_atomic(out / "render.json", j.dump(1) + "\n");
 }
 
+// A call the validation layer reports (a buffer of size 0,
+// VUID-VkBufferCreateInfo-size-00912) and drivers survive.
+void make_a_validation_error(const vk::Context& ctx) {
+  VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  bi.size = 0;
+  bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  VkBuffer b = VK_NULL_HANDLE;
+  vkCreateBuffer(ctx.device(), &bi, nullptr, &b);
+  if (b) vkDestroyBuffer(ctx.device(), b, nullptr);
+}
+
 }  // namespace
 
 RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress& progress) {
@@ -368,6 +381,10 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
     if (encoder.joinable()) encoder.join();
   };
 
+  // Fault injection for the tests (docs/render.md): a validation error at
+  // this frame.
+  const char* fault_env = std::getenv("INNERMOUTH_FAULT_VALIDATION_AT");
+  const int fault_at = fault_env && *fault_env ? std::atoi(fault_env) : -1;
   RenderSummary sum;
   sum.total = int(frames.size());
   sum.device = ctx.device_name();
@@ -381,7 +398,7 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
         ++sum.skipped;
         pr.skipped = true;
         if (mp4) video_q.push({f, nullptr});
-      } else {
+      } else try {
         auto fin = std::make_shared<Finished>();
         fin->frame = f;
         json& st = fin->stats;
@@ -430,11 +447,20 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
           fin->ids = std::move(sf.raster.ids);
           fin->depth = std::move(sf.raster.depth);
         }
+        if (fault_at == f) make_a_validation_error(ctx);
         check_validation(ctx);  // a validation error stops the run here, after the frames before it
         ++sum.rendered;
         std::shared_ptr<const Finished> done = std::move(fin);
         write_q.push(done);
         if (mp4) video_q.push({f, done});
+      } catch (const vk::VulkanError& e) {  // the same kind of error, naming the frame
+        throw vk::VulkanError("frame " + std::to_string(f) + ": " + e.what());
+      } catch (const InputError& e) {
+        throw InputError("frame " + std::to_string(f) + ": " + e.what());
+      } catch (const UsageError&) {
+        throw;
+      } catch (const std::exception& e) {
+        throw std::runtime_error("frame " + std::to_string(f) + ": " + e.what());
       }
       err.rethrow();
       const double secs = std::chrono::duration<double>(Clock::now() - tl).count();
