@@ -134,6 +134,35 @@ TEST(MouthDb, SubjectAndLabelOptionalAndSubdirectoriesAllowed) {
   EXPECT_EQ(back.rgba, db.rgba);
 }
 
+// Streamed in batches, a directory and its pack give the images load gives.
+TEST(MouthDb, StreamedBatchesAreTheLoadedImages) {
+  TempDir tmp;
+  const im::MouthDb db = make_db(11);
+  im::write_mouth_db(tmp.path() / "db", db);
+  std::string out;
+  ASSERT_EQ(im::test::run_shell(std::string(INNERMOUTH_CLI) + " db pack \"" + (tmp.path() / "db").string() +
+                                    "\" --out \"" + (tmp.path() / "db.pack").string() + "\"",
+                                out),
+            0)
+      << out;
+  for (const fs::path& p : {tmp.path() / "db", tmp.path() / "db.pack"}) {
+    std::vector<uint8_t> got;
+    std::vector<int> firsts;
+    const im::MouthDb head = im::stream_mouth_db(p, 4, [&](int first, const im::MouthDbView& b) {
+      firsts.push_back(first);
+      EXPECT_LE(b.count, 4);
+      got.insert(got.end(), b.rgba, b.rgba + b.image_bytes() * size_t(b.count));
+    });
+    EXPECT_EQ(firsts, (std::vector<int>{0, 4, 8})) << p;
+    EXPECT_EQ(head.count(), 11) << p;
+    EXPECT_TRUE(head.rgba.empty());
+    EXPECT_TRUE(got == db.rgba) << p;
+  }
+  fs::remove(tmp.path() / "db" / "000007.png");
+  im::test::expect_input_error([&] { im::stream_mouth_db(tmp.path() / "db", 4, [](int, const im::MouthDbView&) {}); },
+                               {"000007.png"}, "stream_mouth_db with an image missing");
+}
+
 TEST(MouthDb, MissingDirectory) {
   TempDir tmp;
   expect_error(tmp.path() / "nope", {"nope", "manifest.json", "does not exist"});

@@ -44,6 +44,31 @@ TEST_F(VkPatchSearchTest, RandomAwkwardSizeAllPatchesEqualsNaive) {
   }
 }
 
+// A database delivered in batches gives the same answers as one given
+// whole; batches out of order, of another size or too few are refused.
+TEST_F(VkPatchSearchTest, StreamedInBatchesEqualsWhole) {
+  const int W = 37, H = 29, N = 23;
+  auto db = noise(size_t(N) * W * H * 4, 5);
+  auto q = noise(size_t(W) * H * 4, 6);
+  MouthDbView v{W, H, N, db.data()};
+  auto queries = all_patches(Grid::for_size(W, H));
+  VkPatchSearch whole(ctx(), v, 4);
+  VkPatchSearch streamed(ctx(), W, H, N, [&](const VkPatchSearch::ImageSink& sink) {
+    for (int first = 0; first < N; first += 5) sink(first, MouthDbView{W, H, std::min(5, N - first), v.image(first)});
+  }, 4);
+  expect_same(streamed.search(q.data(), queries), whole.search(q.data(), queries));
+  EXPECT_THROW(VkPatchSearch(ctx(), W, H, N, [&](const VkPatchSearch::ImageSink& sink) { sink(3, v); }),
+               std::invalid_argument);
+  EXPECT_THROW(VkPatchSearch(ctx(), W, H, N, [&](const VkPatchSearch::ImageSink& sink) {
+                 sink(0, MouthDbView{W, H, N - 1, v.rgba});
+               }),
+               std::invalid_argument);
+  EXPECT_THROW(VkPatchSearch(ctx(), W, H, N, [&](const VkPatchSearch::ImageSink& sink) {
+                 sink(0, MouthDbView{W + 1, H, N, v.rgba});
+               }),
+               std::invalid_argument);
+}
+
 TEST_F(VkPatchSearchTest, ImagesNarrowerThanARun) {
   // Grids narrower than one run of query patches (and a single patch).
   for (auto [W, H, N] : {std::tuple{6, 6, 3}, std::tuple{8, 7, 5}, std::tuple{20, 11, 7}, std::tuple{29, 200, 4}}) {
@@ -145,7 +170,12 @@ TEST_F(VkPatchSearchTest, N4096SpansSeveralChunks) {
   MouthDbView v{W, H, N, db.data()};
   Grid g = Grid::for_size(W, H);
   std::vector<PatchPos> queries = {{0, 0}, {40, 30}, {41, 30}, {g.cols - 1, g.rows - 1}, {77, 2}};
-  VkPatchSearch s(ctx(), v);
+  // Delivered in batches of 37 images (as a streamed database is), so
+  // batches straddle the chunk boundary.
+  VkPatchSearch s(ctx(), W, H, N, [&](const VkPatchSearch::ImageSink& sink) {
+    for (int first = 0; first < N; first += 37)
+      sink(first, MouthDbView{W, H, std::min(37, N - first), v.image(first)});
+  });
   if (ctx().props().limits.maxTexelBufferElements < size_t(N) * W * H) {
     EXPECT_GT(s.chunks(), 1);
   }

@@ -54,8 +54,8 @@ struct VkPatchSearch::Impl {
   // lavapipe pipeline creation is a JIT compile of about half a second.
   std::unique_ptr<vk::Kernel> norms_k, search_k, reduce_k, gather_k, blend_k;
 
-  Impl(vk::Context& c, const MouthDbView& db, int ips)
-      : ctx(c), W(db.width), H(db.height), N(db.count), per_slot(ips) {
+  Impl(vk::Context& c, int w, int h, int n, const std::function<void(const ImageSink&)>& produce, int ips)
+      : ctx(c), W(w), H(h), N(n), per_slot(ips) {
     std::future<void> others = std::async(std::launch::async, [this, &c] {
       search_k = std::make_unique<vk::Kernel>(
           c, "patch_search.comp",
@@ -81,7 +81,7 @@ struct VkPatchSearch::Impl {
           uint32_t(sizeof(BlendPC)));
     });
     try {
-      upload(c, db);
+      upload(c, produce);
     } catch (...) {
       others.wait();  // never leave the thread writing into a dying object
       throw;
@@ -89,7 +89,7 @@ struct VkPatchSearch::Impl {
     others.get();  // rethrows a pipeline-creation failure
   }
 
-  void upload(vk::Context& c, const MouthDbView& db) {
+  void upload(vk::Context& c, const std::function<void(const ImageSink&)>& produce) {
     norms_k = std::make_unique<vk::Kernel>(
         c, "patch_norms.comp",
         std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
@@ -102,7 +102,7 @@ struct VkPatchSearch::Impl {
     if (N >= (1 << 27)) throw std::invalid_argument("VkPatchSearch: too many images");
     if (per_slot < 1 || per_slot > 1024) throw std::invalid_argument("VkPatchSearch: images_per_slot out of range");
     const auto& lim = ctx.props().limits;
-    size_t px = size_t(W) * H, cells = size_t(cols) * rows;
+    const size_t cells = size_t(cols) * rows;
     // Room on the right for the window of the last run of a row (patch_search_config.h).
     pitch = (PS_MARGIN + W + 3 * PS_RUN + 8 + 3) / 4 * 4;
     image_stride = pitch * H;
@@ -117,6 +117,9 @@ struct VkPatchSearch::Impl {
     if (chunk_max == 0) throw vk::VulkanError("Vulkan: one database image does not fit a texel buffer view");
 
     auto t0 = Clock::now();
+    // Every chunk's buffers first; then the images as they come, re-laid at
+    // the padded pitch with zero margins, straight into mapped memory
+    // (unified memory, lavapipe) or through a batch-sized upload.
     for (int first = 0; first < N; first += int(chunk_max)) {
       Chunk ch;
       ch.first = first;
@@ -132,36 +135,53 @@ struct VkPatchSearch::Impl {
       ch.images_view = vk::BufferView(ctx, ch.images, VK_FORMAT_R32_UINT, 0, bytes);
       ch.images_view4 = vk::BufferView(ctx, ch.images, VK_FORMAT_R32G32B32A32_UINT, 0, bytes);
       ch.norms_view = vk::BufferView(ctx, ch.norms, VK_FORMAT_R32G32B32A32_SFLOAT, 0, norm_bytes);
-      vk::Recorder rec(ctx);
-      // Re-lay rows at the padded pitch with zero margins.
-      std::vector<uint8_t> staging;
-      uint8_t* dst = static_cast<uint8_t*>(ch.images.mapped());  // unified memory (lavapipe): write in place
-      if (!dst) {
-        staging.resize(bytes);
-        dst = staging.data();
+      chunks.push_back(std::move(ch));
+    }
+    // One pass in address order: each row's left margin, its pixels, its
+    // right padding (the margins must read as zero). Writing every byte
+    // once matters: a separate memset of the fresh mapping first cost as
+    // much again as the copy (page faults + a second pass over 500 MB).
+    const size_t right = size_t(pitch - PS_MARGIN - W) * 4, stride_bytes = size_t(image_stride) * 4;
+    auto relay = [&](const uint8_t* im, uint8_t* d) {
+      for (int y = 0; y < H; ++y, d += size_t(pitch) * 4) {
+        std::memset(d, 0, size_t(PS_MARGIN) * 4);
+        std::memcpy(d + size_t(PS_MARGIN) * 4, im + size_t(y) * W * 4, size_t(W) * 4);
+        std::memset(d + size_t(PS_MARGIN + W) * 4, 0, right);
       }
-      // One pass in address order: each row's left margin, its pixels, its
-      // right padding (the margins must read as zero). Writing every byte
-      // once matters: a separate memset of the fresh mapping first cost as
-      // much again as the copy (page faults + a second pass over 500 MB).
-      const size_t right = size_t(pitch - PS_MARGIN - W) * 4;
-      for (int i = 0; i < ch.count; ++i) {
-        const uint8_t* im = db.rgba + size_t(first + i) * px * 4;
-        uint8_t* d = dst + size_t(i) * image_stride * 4;
-        for (int y = 0; y < H; ++y, d += size_t(pitch) * 4) {
-          std::memset(d, 0, size_t(PS_MARGIN) * 4);
-          std::memcpy(d + size_t(PS_MARGIN) * 4, im + size_t(y) * W * 4, size_t(W) * 4);
-          std::memset(d + size_t(PS_MARGIN + W) * 4, 0, right);
+    };
+    int next = 0;  // images must come in order, each once
+    std::vector<uint8_t> staging;
+    produce([&](int first, const MouthDbView& b) {
+      if (first != next || b.count < 0 || first + b.count > N || b.width != W || b.height != H)
+        throw std::invalid_argument("VkPatchSearch: database images out of order or of another size");
+      for (int i = 0; i < b.count;) {
+        const int g = first + i;
+        Chunk& ch = *std::find_if(chunks.begin(), chunks.end(), [&](const Chunk& c2) { return g < c2.first + c2.count; });
+        const int n = std::min(b.count - i, ch.first + ch.count - g);
+        uint8_t* dst = static_cast<uint8_t*>(ch.images.mapped());
+        if (dst) {
+          for (int k = 0; k < n; ++k) relay(b.image(i + k), dst + size_t(g - ch.first + k) * stride_bytes);
+        } else {
+          staging.resize(size_t(n) * stride_bytes);
+          for (int k = 0; k < n; ++k) relay(b.image(i + k), staging.data() + size_t(k) * stride_bytes);
+          vk::Recorder rec(ctx, 0);
+          rec.upload(ch.images, staging.data(), staging.size(), size_t(g - ch.first) * stride_bytes);
+          rec.submit();
         }
+        i += n;
       }
-      if (!staging.empty()) rec.upload(ch.images, staging.data(), bytes);
+      next = first + b.count;
+    });
+    if (next != N) throw std::invalid_argument("VkPatchSearch: the database delivered fewer images than it has");
+    staging = {};
+    for (Chunk& ch : chunks) {
+      vk::Recorder rec(ctx);
       SearchPC pc{};
       fill_pc(pc, ch);
       rec.fill(ch.norms, 0);  // margins of the table are read (for skipped candidates): keep them defined
       rec.dispatch(*norms_k, {vk::Binding::texel(ch.images_view), vk::Binding::buffer_of(ch.norms)}, &pc, sizeof pc,
                    uint32_t((cells + PS_LOCAL_1D - 1) / PS_LOCAL_1D), uint32_t(ch.count));
       rec.submit();
-      chunks.push_back(std::move(ch));
     }
     upload_ms = ms_since(t0);
   }
@@ -185,7 +205,11 @@ struct VkPatchSearch::Impl {
 };
 
 VkPatchSearch::VkPatchSearch(vk::Context& ctx, const MouthDbView& db, int images_per_slot)
-    : impl_(std::make_unique<Impl>(ctx, db, images_per_slot)) {}
+    : impl_(std::make_unique<Impl>(ctx, db.width, db.height, db.count,
+                                   [&db](const ImageSink& sink) { sink(0, db); }, images_per_slot)) {}
+VkPatchSearch::VkPatchSearch(vk::Context& ctx, int width, int height, int count,
+                             const std::function<void(const ImageSink&)>& produce, int images_per_slot)
+    : impl_(std::make_unique<Impl>(ctx, width, height, count, produce, images_per_slot)) {}
 VkPatchSearch::~VkPatchSearch() = default;
 int VkPatchSearch::chunks() const { return int(impl_->chunks.size()); }
 double VkPatchSearch::upload_ms() const { return impl_->upload_ms; }

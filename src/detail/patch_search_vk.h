@@ -4,6 +4,7 @@
 // whose |d|^2 table fits one storage-buffer binding (maxStorageBufferRange),
 // so any N that fits device memory works (N = 4,096 at 241x201 included).
 #pragma once
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -26,6 +27,15 @@ class VkPatchSearch {
   // `images_per_slot`: database images one invocation walks through (loop
   // trip count; keep it small). The view's memory need not outlive this call.
   VkPatchSearch(vk::Context& ctx, const MouthDbView& db, int images_per_slot = 16);
+  // The same from a database delivered in batches (mouthdb's
+  // stream_mouth_db): `produce(sink)` must call sink(first, images) for
+  // every image of `count` of `width` x `height`, in order. Each batch is
+  // written to the device as it comes (in place where the memory is mapped,
+  // else through a batch-sized upload), so the host never holds the whole
+  // database.
+  using ImageSink = std::function<void(int first, const MouthDbView& images)>;
+  VkPatchSearch(vk::Context& ctx, int width, int height, int count, const std::function<void(const ImageSink&)>& produce,
+                int images_per_slot = 16);
   ~VkPatchSearch();
   VkPatchSearch(const VkPatchSearch&) = delete;
   VkPatchSearch& operator=(const VkPatchSearch&) = delete;

@@ -17,6 +17,9 @@
 #include "core/problems.h"
 #include "pack/pack.h"
 
+#include <sys/mman.h>
+#include <unistd.h>
+
 namespace im {
 namespace fs = std::filesystem;
 
@@ -354,6 +357,49 @@ MouthDb load_mouth_db(const fs::path& path) {
   std::vector<size_t> index;
   parse_manifest(text, mp, path, p, db, &paths, &index);
   load_images(mp, p, db, paths, index, true);
+  return db;
+}
+
+MouthDb stream_mouth_db(const fs::path& path, int batch,
+                        const std::function<void(int first, const MouthDbView& images)>& sink) {
+  batch = std::max(1, batch);
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) {
+    MouthDb db = load_mouth_db_pack(path);
+    const size_t bytes = db.image_bytes();
+    const uintptr_t page = uintptr_t(::sysconf(_SC_PAGESIZE));
+    for (int first = 0; first < db.count(); first += batch) {
+      const int n = std::min(batch, db.count() - first);
+      const uint8_t* at = db.image(first);
+      sink(first, MouthDbView{db.width, db.height, n, at});
+      // Handed over: drop these pages from memory (a private read-only file
+      // mapping: they would be read again from the file if touched).
+      const uintptr_t a = uintptr_t(at) & ~(page - 1), b = uintptr_t(at + size_t(n) * bytes) & ~(page - 1);
+      if (b > a) ::madvise(reinterpret_cast<void*>(a), b - a, MADV_DONTNEED);
+    }
+    db.mapped = nullptr;
+    db.mapping.reset();
+    return db;
+  }
+  const fs::path manifest = path / "manifest.json";
+  const std::string mp = manifest.string();
+  const std::string text = read_manifest_text(path, manifest);
+  Problems p(Problems::Mode::kThrowFirst);
+  MouthDb db;
+  db.dir = path;
+  std::vector<fs::path> paths;
+  std::vector<size_t> index;
+  parse_manifest(text, mp, path, p, db, &paths, &index);
+  MouthDb part;
+  part.width = db.width;
+  part.height = db.height;
+  for (size_t first = 0; first < paths.size(); first += size_t(batch)) {
+    const size_t n = std::min(size_t(batch), paths.size() - first);
+    const std::vector<fs::path> ps(paths.begin() + std::ptrdiff_t(first), paths.begin() + std::ptrdiff_t(first + n));
+    const std::vector<size_t> is(index.begin() + std::ptrdiff_t(first), index.begin() + std::ptrdiff_t(first + n));
+    load_images(mp, p, part, ps, is, true);
+    sink(int(first), MouthDbView{db.width, db.height, int(n), part.rgba.data()});
+  }
   return db;
 }
 

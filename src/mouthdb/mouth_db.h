@@ -7,6 +7,7 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -92,6 +93,16 @@ MouthDb load_mouth_db_pack(const std::filesystem::path& pack);
 // file names for form only); rgba stays empty. For aligning to a database
 // without loading its images.
 MouthDb load_mouth_db_manifest(const std::filesystem::path& dir_or_pack);
+
+// Streams a database's images in order without holding them all (for
+// uploading a large database to a device): `sink(first, images)` is called
+// with images [first, first + images.count), at most `batch` at a time;
+// `images.rgba` is valid during the call only. A directory's images are
+// decoded batch by batch (in parallel within a batch); a pack's are its
+// mapping, released from memory (madvise) once handed over. Same checks and
+// InputErrors as load_mouth_db; returns the header (rgba empty, no mapping).
+MouthDb stream_mouth_db(const std::filesystem::path& dir_or_pack, int batch,
+                        const std::function<void(int first, const MouthDbView& images)>& sink);
 
 // Reads manifest.json of a database directory as text (InputError when the
 // directory or the file is missing or unreadable).

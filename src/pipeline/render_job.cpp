@@ -311,17 +311,20 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
   }
   for (const char* sub : {"frames", "mask", "meta"}) fs::create_directories(job.out / sub, ec);
 
-  // The database: loaded, handed to the device, and (Vulkan) dropped from the
-  // host, so the run holds it about once.
+  // The database: streamed onto the device (Vulkan), so the run holds it
+  // about once; the CPU backend keeps it loaded.
   std::unique_ptr<MouthDb> db;
   std::unique_ptr<Detailer> det;
   const int todo = int(std::count_if(frames.begin(), frames.end(), [&](int f) { return !have.complete.count(f); }));
   if (job.detail && todo > 0) {
-    db = std::make_unique<MouthDb>(load_mouth_db(files.mouth_db));
-    if (db->width != in->db_width || db->height != in->db_height)
+    if (job.cpu) {  // the CPU search reads the database in place: it stays loaded
+      db = std::make_unique<MouthDb>(load_mouth_db(files.mouth_db));
+      det = std::make_unique<Detailer>(nullptr, *db, Backend::Cpu);
+    } else {  // streamed onto the device, never whole on the host
+      det = std::make_unique<Detailer>(ctx, files.mouth_db);
+    }
+    if (det->width() != in->db_width || det->height() != in->db_height)
       throw InputError(where(files.mouth_db.string(), "width", "the database's images changed size while loading"));
-    det = std::make_unique<Detailer>(job.cpu ? nullptr : &ctx, *db, job.cpu ? Backend::Cpu : Backend::Vulkan);
-    if (!job.cpu) db.reset();
   }
   std::unique_ptr<preview::Scene> scene;
   if (todo > 0)
