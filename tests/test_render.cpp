@@ -355,3 +355,32 @@ TEST(Render, ValidationErrorStopsWithExit3AndKeepsFinishedFrames) {
   EXPECT_NE(r.err.find("4 frame(s) rendered, 4 complete already"), std::string::npos) << r.err;
   expect_same_frames(o, p, 20, 27, "resumed after the validation error");
 }
+
+// The timing from text aligned to a recording (pocketsphinx), the inputs one
+// by one, and the speech muxed into the video as AAC.
+TEST(Render, TextAlignedToSpeechAndTheSpeechInTheVideo) {
+  im::test::TempDir t("render10");
+  const std::string wav =
+      "/usr/share/pocketsphinx/test/data/librivox/sense_and_sensibility_01_austen_64kb-0880.wav";
+  const fs::path& d = dataset();
+  auto r = run_cli("render -q --animation \"" + (d / "animation.glb").string() + "\" --landmarks \"" +
+                       (d / "landmarks.json").string() + "\" --teeth \"" + (d / "teeth.png").string() +
+                       "\" --teeth-landmarks \"" + (d / "teeth-landmarks.json").string() + "\" --tongue-db \"" +
+                       (d / "tongue-db").string() + "\" --mouth-db \"" + (d / "mouth-db").string() + "\" --wall \"" +
+                       (d / "wall.png").string() + "\" --text \"he was not an ill disposed young man\" --audio " + wav +
+                       " --size 320x180 --view 33,0 --frames 0-5 --out \"" + (t.path() / "o").string() +
+                       "\" --video \"" + (t.path() / "v.mp4").string() + "\"",
+                   t.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string syl = slurp(t.path() / "o" / "syllables.txt");
+  EXPECT_NE(syl.find(":"), std::string::npos) << syl;
+  std::string out;
+  ASSERT_EQ(im::test::run_shell("ffprobe -v error -show_entries stream=codec_name,codec_type -of csv=p=0 \"" +
+                                    (t.path() / "v.mp4").string() + "\"",
+                                out),
+            0)
+      << out;
+  EXPECT_NE(out.find("h264,video"), std::string::npos) << out;
+  EXPECT_NE(out.find("aac,audio"), std::string::npos) << out;
+  EXPECT_EQ(read_json(t.path() / "o" / "render.json")["frames"].size(), 6u);
+}
