@@ -344,20 +344,35 @@ void load_images(const std::string& mp, Problems& p, MouthDb& db, const std::vec
 
 }  // namespace
 
+namespace {
+
+// A database directory's manifest, read and validated (first problem
+// thrown), with its images' paths in entry order.
+struct DirManifest {
+  std::string mp;  // the manifest's path, for messages
+  MouthDb db;      // no pixels yet
+  std::vector<fs::path> paths;
+  std::vector<size_t> index;
+};
+DirManifest read_dir_manifest(const fs::path& path, Problems& p) {
+  DirManifest m;
+  const fs::path manifest = path / "manifest.json";
+  m.mp = manifest.string();
+  const std::string text = read_manifest_text(path, manifest);
+  m.db.dir = path;
+  parse_manifest(text, m.mp, path, p, m.db, &m.paths, &m.index);
+  return m;
+}
+
+}  // namespace
+
 MouthDb load_mouth_db(const fs::path& path) {
   std::error_code ec;
   if (fs::is_regular_file(path, ec)) return load_mouth_db_pack(path);
-  const fs::path manifest = path / "manifest.json";
-  const std::string mp = manifest.string();
-  const std::string text = read_manifest_text(path, manifest);
   Problems p(Problems::Mode::kThrowFirst);
-  MouthDb db;
-  db.dir = path;
-  std::vector<fs::path> paths;
-  std::vector<size_t> index;
-  parse_manifest(text, mp, path, p, db, &paths, &index);
-  load_images(mp, p, db, paths, index, true);
-  return db;
+  DirManifest m = read_dir_manifest(path, p);
+  load_images(m.mp, p, m.db, m.paths, m.index, true);
+  return std::move(m.db);
 }
 
 MouthDb stream_mouth_db(const fs::path& path, int batch,
@@ -381,15 +396,12 @@ MouthDb stream_mouth_db(const fs::path& path, int batch,
     db.mapping.reset();
     return db;
   }
-  const fs::path manifest = path / "manifest.json";
-  const std::string mp = manifest.string();
-  const std::string text = read_manifest_text(path, manifest);
   Problems p(Problems::Mode::kThrowFirst);
-  MouthDb db;
-  db.dir = path;
-  std::vector<fs::path> paths;
-  std::vector<size_t> index;
-  parse_manifest(text, mp, path, p, db, &paths, &index);
+  DirManifest m = read_dir_manifest(path, p);
+  const std::string& mp = m.mp;
+  MouthDb& db = m.db;
+  const std::vector<fs::path>& paths = m.paths;
+  const std::vector<size_t>& index = m.index;
   MouthDb part;
   part.width = db.width;
   part.height = db.height;
@@ -400,7 +412,7 @@ MouthDb stream_mouth_db(const fs::path& path, int batch,
     load_images(mp, p, part, ps, is, true);
     sink(int(first), MouthDbView{db.width, db.height, int(n), part.rgba.data()});
   }
-  return db;
+  return std::move(db);
 }
 
 void check_mouth_db(const fs::path& dir, Problems& p) {
