@@ -58,6 +58,7 @@ void Recorder::download(const Buffer& src, void* dst, size_t bytes, size_t src_o
   vkCmdCopyBuffer(cb, src.handle(), staging_.back().handle(), 1, &c);
   record_host_read_barrier(cb);
   downloads_.push_back({staging_.size() - 1, dst, bytes});
+  ++downloads_done_;
 }
 
 void Recorder::dispatch(const Kernel& k, const std::vector<Binding>& bindings, const void* push, size_t push_bytes,
@@ -113,16 +114,25 @@ void Recorder::submit() {
   const uint32_t n_ts = uint32_t(labels_.size());
   if (n_ts > 0) cc_.write_timestamp(VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, n_ts);
   cc_.submit_and_wait();
+  ++submits_;
   for (const PendingDownload& d : downloads_) std::memcpy(d.dst, staging_[d.staging].mapped(), d.bytes);
   downloads_.clear();
   stages_.clear();
   if (n_ts > 0) {
     const std::vector<double> ms = cc_.timestamps_ms(n_ts + 1);
     for (uint32_t i = 0; i < n_ts; ++i) stages_.push_back({labels_[i], ms[i + 1] - ms[i]});
+    if (keep_history_) history_.insert(history_.end(), stages_.begin(), stages_.end());
   }
   labels_.clear();
   sets_.reset();
   staging_.clear();
+}
+
+double Recorder::history_ms(const std::string& label) const {
+  double s = 0;
+  for (auto& st : history_)
+    if (st.label == label) s += st.ms;
+  return s;
 }
 
 double Recorder::gpu_ms_total() const {

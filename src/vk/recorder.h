@@ -65,6 +65,21 @@ class Recorder {
   const std::vector<Stage>& stages() const { return stages_; }
   double gpu_ms_total() const;
 
+  // With keep_history(true), the stages of every submit since the last
+  // clear_history(), in order: for work that spans several submits (a chain
+  // whose Poisson solve submits in batches), where stages() only has the
+  // last one. Off by default (a long-lived recorder would grow it forever).
+  void keep_history(bool on) { keep_history_ = on; }
+  const std::vector<Stage>& history() const { return history_; }
+  // GPU ms of the history's stages labelled `label`.
+  double history_ms(const std::string& label) const;
+  void clear_history() { history_.clear(); }
+
+  // Queue submits and downloads (device -> host copies) made so far, for
+  // counting what a piece of work costs: take the difference.
+  int submits() const { return submits_; }
+  int downloads() const { return downloads_done_; }
+
  private:
   // The command buffer, begun on first use after a submit.
   VkCommandBuffer cmd();
@@ -83,6 +98,9 @@ class Recorder {
   std::vector<PendingDownload> downloads_;
   std::vector<std::string> labels_;
   std::vector<Stage> stages_;
+  std::vector<Stage> history_;
+  bool keep_history_ = false;
+  int submits_ = 0, downloads_done_ = 0;
 };
 
 }  // namespace im::vk
