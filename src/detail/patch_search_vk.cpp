@@ -182,6 +182,94 @@ struct VkPatchSearch::Impl {
     pc.norm_stride = norm_stride;
   }
 
+  // Runs of PS_RUN adjacent columns of one row share a fetched window; they
+  // start at col0 = PS_RUN_PHASE (mod 4) so every window is 4-word aligned.
+  // `uq`: unique positions in row-major order.
+  std::vector<RunGpu> make_runs(const std::vector<PatchPos>& uq) const {
+    static_assert(PS_RUN % 4 == 0, "window alignment needs PS_RUN to be a multiple of 4");
+    std::vector<RunGpu> runs;
+    for (size_t i = 0; i < uq.size();) {
+      RunGpu r{};
+      r.row = uq[i].row;
+      // The greatest col0 <= the first uncovered column with col0 = 2 (mod 4):
+      // alignment needs only that, so a run wastes at most 3 slots at its start.
+      r.col0 = uq[i].col - (((uq[i].col - PS_RUN_PHASE) % 4) + 4) % 4;
+      for (int k = 0; k < PS_RUN; ++k) r.q[k] = -1;
+      while (i < uq.size() && uq[i].row == r.row && uq[i].col < r.col0 + PS_RUN) {
+        r.q[uq[i].col - r.col0] = int(i);
+        ++i;
+      }
+      runs.push_back(r);
+    }
+    if (runs.size() > ctx.props().limits.maxComputeWorkGroupCount[0])
+      throw vk::VulkanError("Vulkan: too many query runs for one dispatch");
+    return runs;
+  }
+
+  // Records the search of the unique, row-major positions `uq` (uploaded as
+  // `runs` into runs_b and `qpos` into qpos_b) of the query image behind
+  // `qview` (R32_UINT): per chunk the search into `partial`, then the
+  // reduction into `result` (ivec4 per position: image, src_col, src_row, cost).
+  void record_search(vk::Recorder& rec, const vk::BufferView& qview, size_t n_uq, size_t n_runs,
+                     const vk::Buffer& runs_b, const vk::Buffer& qpos_b, const vk::Buffer& partial,
+                     const vk::Buffer& result) const {
+    rec.fill(partial, 0xffffffffu, 0, n_uq * size_t(slots_total) * 8);
+    rec.timestamp("search");
+    for (const Chunk& ch : chunks) {
+      SearchPC pc{};
+      fill_pc(pc, ch);
+      pc.n_runs = int(n_runs);
+      pc.run_offset = 0;
+      rec.dispatch(*search_k,
+                   {vk::Binding::texel(ch.images_view4), vk::Binding::texel(ch.norms_view), vk::Binding::texel(qview),
+                    vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial)},
+                   &pc, sizeof pc, uint32_t(n_runs), uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X));
+    }
+    rec.timestamp("reduce");
+    ReducePC rpc{int(n_uq), slots_total, 0, 0};
+    rec.dispatch(*reduce_k,
+                 {vk::Binding::buffer_of(partial), vk::Binding::buffer_of(qpos_b), vk::Binding::buffer_of(result)},
+                 &rpc, sizeof rpc, uint32_t((n_uq + PS_LOCAL_1D - 1) / PS_LOCAL_1D));
+  }
+
+  // Records the blend of `n` selected patches (`sel`: ivec4 image, src_col,
+  // src_row, unused per query; `cell_b`: per grid cell the query index or -1)
+  // into `in_b` -> `out_b`, `cov_b`.
+  void record_blend(vk::Recorder& rec, size_t n, const vk::Buffer& in_b, const vk::Buffer& cell_b,
+                    const vk::Buffer& sel_b, const vk::Buffer& patches_b, const vk::Buffer& out_b,
+                    const vk::Buffer& cov_b) const {
+    rec.fill(patches_b, 0, 0, std::max<size_t>(n, 1) * 36 * 4);
+    rec.timestamp("blend");
+    if (n > 0) {
+      uint32_t gx = uint32_t(std::min<size_t>(n, 65535)), gy = uint32_t((n + 65534) / 65535);
+      for (const Chunk& ch : chunks) {
+        GatherPC pc{W, H, int(n), ch.first, ch.count, pitch, image_stride, 0};
+        rec.dispatch(*gather_k,
+                     {vk::Binding::texel(ch.images_view), vk::Binding::buffer_of(sel_b),
+                      vk::Binding::buffer_of(patches_b)},
+                     &pc, sizeof pc, gx, gy);
+      }
+    }
+    BlendPC bpc{W, H, cols, rows};
+    rec.dispatch(*blend_k,
+                 {vk::Binding::buffer_of(in_b), vk::Binding::buffer_of(cell_b), vk::Binding::buffer_of(patches_b),
+                  vk::Binding::buffer_of(out_b), vk::Binding::buffer_of(cov_b)},
+                 &bpc, sizeof bpc, uint32_t((W + 7) / 8), uint32_t((H + 7) / 8));
+  }
+
+  // Scratch of the record_* entry points, kept and grown between frames.
+  struct Scratch {
+    vk::Buffer runs, qpos, partial, cell, patches, cov;
+    vk::BufferView frame_view;
+  } scratch;
+  void fit(vk::Buffer& b, size_t bytes) {
+    bytes = std::max<size_t>(bytes, 16);
+    if (!b || b.size() < bytes) {
+      const size_t grown = std::max(bytes, b.size() * 3 / 2);
+      b.reset();
+      b = vk::Buffer(ctx, grown, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    }
+  }
 };
 
 VkPatchSearch::VkPatchSearch(vk::Context& ctx, const MouthDbView& db, int images_per_slot)
@@ -212,25 +300,7 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
   uq.erase(std::unique(uq.begin(), uq.end(), [](const PatchPos& a, const PatchPos& b) {
              return a.row == b.row && a.col == b.col;
            }), uq.end());
-  // Runs of PS_RUN adjacent columns of one row share a fetched window; they
-  // start at col0 = PS_RUN_PHASE (mod 4) so every window is 4-word aligned.
-  static_assert(PS_RUN % 4 == 0, "window alignment needs PS_RUN to be a multiple of 4");
-  std::vector<RunGpu> runs;
-  for (size_t i = 0; i < uq.size();) {
-    RunGpu r{};
-    r.row = uq[i].row;
-    // The greatest col0 <= the first uncovered column with col0 = 2 (mod 4):
-    // alignment needs only that, so a run wastes at most 3 slots at its start.
-    r.col0 = uq[i].col - (((uq[i].col - PS_RUN_PHASE) % 4) + 4) % 4;
-    for (int k = 0; k < PS_RUN; ++k) r.q[k] = -1;
-    while (i < uq.size() && uq[i].row == r.row && uq[i].col < r.col0 + PS_RUN) {
-      r.q[uq[i].col - r.col0] = int(i);
-      ++i;
-    }
-    runs.push_back(r);
-  }
-  if (runs.size() > m.ctx.props().limits.maxComputeWorkGroupCount[0])
-    throw vk::VulkanError("Vulkan: too many query runs for one dispatch");
+  const std::vector<RunGpu> runs = m.make_runs(uq);
   std::vector<int32_t> qpos(uq.size() * 2);
   for (size_t i = 0; i < uq.size(); ++i) {
     qpos[2 * i] = uq[i].col;
@@ -249,23 +319,7 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
   rec.upload(qimg, query, img_bytes);
   rec.upload(runs_b, runs.data(), runs.size() * sizeof(RunGpu));
   rec.upload(qpos_b, qpos.data(), qpos.size() * 4);
-  rec.fill(partial, 0xffffffffu);
-  rec.timestamp("search");
-  for (const Impl::Chunk& ch : m.chunks) {
-    SearchPC pc{};
-    m.fill_pc(pc, ch);
-    pc.n_runs = int(runs.size());
-    pc.run_offset = 0;
-    rec.dispatch(*m.search_k,
-                 {vk::Binding::texel(ch.images_view4), vk::Binding::texel(ch.norms_view), vk::Binding::texel(qview),
-                  vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial)},
-                 &pc, sizeof pc, uint32_t(runs.size()), uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X));
-  }
-  rec.timestamp("reduce");
-  ReducePC rpc{int(uq.size()), m.slots_total, 0, 0};
-  rec.dispatch(*m.reduce_k,
-               {vk::Binding::buffer_of(partial), vk::Binding::buffer_of(qpos_b), vk::Binding::buffer_of(result)}, &rpc,
-               sizeof rpc, uint32_t((uq.size() + PS_LOCAL_1D - 1) / PS_LOCAL_1D));
+  m.record_search(rec, qview, uq.size(), runs.size(), runs_b, qpos_b, partial, result);
   std::vector<int32_t> res(uq.size() * 4);
   rec.download(result, res.data(), res.size() * 4);
   rec.submit();
@@ -308,22 +362,7 @@ Rgba8Image VkPatchSearch::blend(const Rgba8Image& input, const std::vector<NnfEn
   rec.upload(in_b, input.px.data(), px * 4);
   rec.upload(cell_b, cell.data(), cell.size() * 4);
   rec.upload(sel_b, sel.data(), sel.size() * 4);
-  rec.fill(patches_b, 0);
-  rec.timestamp("blend");
-  if (!nnf.empty()) {
-    uint32_t gx = uint32_t(std::min<size_t>(nnf.size(), 65535)), gy = uint32_t((nnf.size() + 65534) / 65535);
-    for (const Impl::Chunk& ch : m.chunks) {
-      GatherPC pc{m.W, m.H, int(nnf.size()), ch.first, ch.count, m.pitch, m.image_stride, 0};
-      rec.dispatch(*m.gather_k,
-                   {vk::Binding::texel(ch.images_view), vk::Binding::buffer_of(sel_b), vk::Binding::buffer_of(patches_b)},
-                   &pc, sizeof pc, gx, gy);
-    }
-  }
-  BlendPC bpc{m.W, m.H, m.cols, m.rows};
-  rec.dispatch(*m.blend_k,
-               {vk::Binding::buffer_of(in_b), vk::Binding::buffer_of(cell_b), vk::Binding::buffer_of(patches_b),
-                vk::Binding::buffer_of(out_b), vk::Binding::buffer_of(cov_b)},
-               &bpc, sizeof bpc, uint32_t((m.W + 7) / 8), uint32_t((m.H + 7) / 8));
+  m.record_blend(rec, nnf.size(), in_b, cell_b, sel_b, patches_b, out_b, cov_b);
   Rgba8Image out(m.W, m.H);
   rec.download(out_b, out.px.data(), px * 4);
   std::vector<uint32_t> cov;
@@ -338,6 +377,71 @@ Rgba8Image VkPatchSearch::blend(const Rgba8Image& input, const std::vector<NnfEn
   }
   if (gpu_ms) *gpu_ms = rec.gpu_ms_total();
   return out;
+}
+
+namespace {
+void check_device_queries(const std::vector<PatchPos>& queries, int cols, int rows, const char* what) {
+  for (size_t i = 0; i < queries.size(); ++i) {
+    const PatchPos& p = queries[i];
+    if (p.col < 0 || p.col >= cols || p.row < 0 || p.row >= rows)
+      throw std::invalid_argument(std::string("VkPatchSearch::") + what + ": query patch outside the grid");
+    if (i > 0) {
+      const PatchPos& q = queries[i - 1];
+      if (!(q.row < p.row || (q.row == p.row && q.col < p.col)))
+        throw std::invalid_argument(std::string("VkPatchSearch::") + what +
+                                    ": queries must be unique and in row-major order");
+    }
+  }
+}
+
+void check_device_buffer(const vk::Buffer& b, size_t need, const char* what, const char* name) {
+  if (!b || b.size() < need)
+    throw std::invalid_argument(std::string("VkPatchSearch::") + what + ": the " + name + " buffer has " +
+                                std::to_string(b ? b.size() : 0) + " bytes, needs " + std::to_string(need));
+}
+}  // namespace
+
+void VkPatchSearch::record_search(vk::Recorder& rec, const vk::Buffer& frame, const std::vector<PatchPos>& queries,
+                                  const vk::Buffer& nnf) {
+  Impl& m = *impl_;
+  check_device_queries(queries, m.cols, m.rows, "record_search");
+  const size_t img_bytes = size_t(m.W) * m.H * 4;
+  check_device_buffer(frame, img_bytes, "record_search", "frame");
+  check_device_buffer(nnf, std::max<size_t>(queries.size(), 1) * 16, "record_search", "nnf");
+  if (queries.empty()) return;
+  const std::vector<RunGpu> runs = m.make_runs(queries);
+  std::vector<int32_t> qpos(queries.size() * 2);
+  for (size_t i = 0; i < queries.size(); ++i) {
+    qpos[2 * i] = queries[i].col;
+    qpos[2 * i + 1] = queries[i].row;
+  }
+  Impl::Scratch& s = m.scratch;
+  s.frame_view = vk::BufferView(m.ctx, frame, VK_FORMAT_R32_UINT, 0, img_bytes);  // a fresh one: `frame` may be new
+  m.fit(s.runs, runs.size() * sizeof(RunGpu));
+  m.fit(s.qpos, qpos.size() * 4);
+  m.fit(s.partial, queries.size() * size_t(m.slots_total) * 8);
+  rec.upload(s.runs, runs.data(), runs.size() * sizeof(RunGpu));
+  rec.upload(s.qpos, qpos.data(), qpos.size() * 4);
+  m.record_search(rec, s.frame_view, queries.size(), runs.size(), s.runs, s.qpos, s.partial, nnf);
+}
+
+void VkPatchSearch::record_blend(vk::Recorder& rec, const vk::Buffer& frame, const std::vector<PatchPos>& queries,
+                                 const vk::Buffer& nnf, const vk::Buffer& out) {
+  Impl& m = *impl_;
+  check_device_queries(queries, m.cols, m.rows, "record_blend");
+  const size_t px = size_t(m.W) * m.H;
+  check_device_buffer(frame, px * 4, "record_blend", "frame");
+  check_device_buffer(out, px * 4, "record_blend", "output");
+  check_device_buffer(nnf, std::max<size_t>(queries.size(), 1) * 16, "record_blend", "nnf");
+  if (out.handle() == frame.handle()) throw std::invalid_argument("VkPatchSearch::record_blend: out is the frame");
+  std::vector<int32_t> cell(size_t(m.cols) * m.rows, -1);
+  for (size_t i = 0; i < queries.size(); ++i) cell[size_t(queries[i].row) * m.cols + queries[i].col] = int32_t(i);
+  Impl::Scratch& s = m.scratch;
+  m.fit(s.cell, cell.size() * 4);
+  m.fit(s.patches, std::max<size_t>(queries.size(), 1) * 36 * 4);
+  m.fit(s.cov, px * 4);
+  rec.upload(s.cell, cell.data(), cell.size() * 4);
+  m.record_blend(rec, queries.size(), frame, s.cell, nnf, s.patches, out, s.cov);
 }
 
 }  // namespace im

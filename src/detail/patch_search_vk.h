@@ -13,8 +13,10 @@
 
 namespace im {
 namespace vk {
+class Buffer;
 class Context;
-}
+class Recorder;
+}  // namespace vk
 
 struct VkSearchTiming {
   double gpu_ms = 0;     // timestamps: search + reduce
@@ -41,6 +43,28 @@ class VkPatchSearch {
   // size). `covered` (optional) gets width*height bytes, 1 where a patch covers.
   Rgba8Image blend(const Rgba8Image& input, const std::vector<NnfEntry>& nnf,
                    std::vector<uint8_t>* covered = nullptr, double* gpu_ms = nullptr);
+
+  // The same search and blend for a frame kept on the device (no host round
+  // trip; pipeline/frame_chain.h): recorded into `rec`, nothing submitted.
+  // `frame`: the query image in a device buffer in composite/mouth_warp_vk.h's
+  // image layout (packed RGBA8, one uint a pixel, row-major, database size),
+  // created with STORAGE_BUFFER and UNIFORM_TEXEL_BUFFER usage. `queries`:
+  // unique and in row-major order (what searched_patches returns), else
+  // std::invalid_argument.
+  // record_search writes the NNF to `nnf` (a storage buffer of at least
+  // 16 * max(1, queries.size()) bytes): per query, in order, 4 ints image,
+  // src_col, src_row, cost (the fields of search()'s NnfEntry after col, row).
+  // Marks the timestamps "search" and "reduce" (when `rec` has timestamps).
+  void record_search(vk::Recorder& rec, const vk::Buffer& frame, const std::vector<PatchPos>& queries,
+                     const vk::Buffer& nnf);
+  // record_blend: blend()'s image of `frame` with the patches `nnf` (as
+  // record_search writes it for the same `queries`) selects, into `out` (image
+  // layout, a storage buffer other than `frame`). Marks "blend". Which pixels
+  // a patch covers depends only on `queries` (blend()'s `covered`).
+  // Both keep their scratch buffers until the next record_* call: submit
+  // `rec` before recording the next frame.
+  void record_blend(vk::Recorder& rec, const vk::Buffer& frame, const std::vector<PatchPos>& queries,
+                    const vk::Buffer& nnf, const vk::Buffer& out);
 
   int chunks() const;
   double upload_ms() const;  // time the constructor spent uploading + computing norms
