@@ -57,4 +57,14 @@
   int nlev; int meta_off; int nu1; int nu2; \
   int pad0; int pad1; int pad2; int pad3;
 
+// Push constants of poisson_init.comp and poisson_compose.comp (64 bytes):
+// the image width (and height: h_img), the box origin and size, level 1's
+// width and its f1 base, the level-1 unknown list, the ring list (pairs box
+// cell, multiplicity), the ring count and the first of the start's slots.
+#define PV_INIT_PC_FIELDS \
+  int w; int bx; int by; int w0; \
+  int h0; int w1; int f1_base; int list_off; \
+  int list_n; int ring_off; int ring_n; int ring; \
+  int slot; int h_img; int pad0; int pad1;
+
 #endif

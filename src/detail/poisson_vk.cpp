@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
+#include <memory>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -207,60 +209,54 @@ struct DevBuf {
   }
 };
 
-}  // namespace
 
-struct VkPoisson::Impl {
-  vk::Context& ctx;
-  vk::Kernel resid_full_k, resid_red_k, tile_k, coarse_k;
-  vk::Recorder rec;
-  DevBuf u0, u0b, work, st, dense, ints, slots;  // u0, u0b: level 0, ping-pong
-
-  explicit Impl(vk::Context& c)
-      : ctx(c),
-        resid_full_k(c, "poisson_resid.comp", resid_bindings(), sizeof(FinePC), {PV_FINE_LOCAL, 0}),
-        resid_red_k(c, "poisson_resid.comp", resid_bindings(), sizeof(FinePC), {PV_FINE_LOCAL, 1}),
-        tile_k(c, "poisson_tile.comp",
-               {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-               sizeof(FinePC), {PV_TILE_LOCAL}),
-        coarse_k(c, "poisson_coarse.comp",
-                 {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                  VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
-                 sizeof(CoarsePC), {PV_COARSE_WG}),
-        rec(c, 8 * 64 + 8) {}
-
-  static std::vector<VkDescriptorType> resid_bindings() {
-    return {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER};
-  }
-
-  // Solves on Omega's box; returns false for an empty Omega. On return `h`
-  // holds vec4 per level-0 cell (rgb = h, a = 1 in Omega) and (bx, by, W0,
-  // H0) the box.
-  bool run(const Rgba8Image& frame, const Rgba8Image& guide, const std::vector<uint8_t>& omega,
-           const VkPoissonOptions& opt, VkPoissonStats& stats, std::vector<float>& h, int& bx, int& by, int& W0,
-           int& H0);
-
-  void upload(const DevBuf& b, const void* src, size_t bytes) {
-    if (b.buf.mapped())
-      std::memcpy(b.buf.mapped(), src, bytes);  // unified memory (lavapipe): no staging copy
-    else
-      rec.upload(b.buf, src, bytes);
-  }
+// Everything a solve needs that depends on Omega alone (not on the pixels):
+// the box, level 0's unknowns, the coarse hierarchy, the lists, stencils and
+// the coarsest inverse.
+struct Plan {
+  int w = 0, hh = 0;                 // image size
+  int bx = 0, by = 0, W0 = 0, H0 = 0;  // level 0: Omega's box grown by one pixel
+  int count = 0;                     // |Omega|
+  double B = 0;                      // kCertified's bound factor
+  size_t ring = 0;                   // pairs (p in Omega, q in N_p not in Omega)
+  Level L0;
+  std::vector<Level> lev;            // levels 1..nlev
+  int nlev = 0;
+  std::vector<std::array<int32_t, PV_META>> meta;
+  std::vector<int32_t> ints;         // tiles, per-level lists, meta (see poisson_config.h)
+  int tiles_off = 0, tiles_n = 0, ntx = 0, nty = 0, meta_off = 0;
+  size_t work_cells = 0;
+  std::vector<float> stv, dv;        // stencils, coarsest inverse
+  size_t n0() const { return size_t(W0) * H0; }
 };
 
-bool VkPoisson::Impl::run(const Rgba8Image& frame, const Rgba8Image& guide, const std::vector<uint8_t>& omega,
-                          const VkPoissonOptions& opt, VkPoissonStats& stats, std::vector<float>& h, int& bx,
-                          int& by, int& W0, int& H0) {
+void check_options(const VkPoissonOptions& opt) {
   if (opt.max_cycles < 0) throw std::invalid_argument("VkPoisson: max_cycles < 0");
   if (opt.first_batch < 1) throw std::invalid_argument("VkPoisson: first_batch < 1");
   if (opt.max_cycles > 1000) throw std::invalid_argument("VkPoisson: max_cycles > 1000");
   if (opt.coarse_pre < 0 || opt.coarse_pre > 4 || opt.coarse_post < 0 || opt.coarse_post > 4)
     throw std::invalid_argument("VkPoisson: coarse sweeps out of range 0..4");
-  check_inputs(frame, guide, omega);
-  const auto t_setup = Clock::now();
-  const int w = frame.width, hh = frame.height;
+}
+
+void check_omega(int w, int h, const std::vector<uint8_t>& omega) {
+  const size_t n = size_t(w) * size_t(h);
+  if (omega.size() != n)
+    throw std::invalid_argument("VkPoisson: omega has " + std::to_string(omega.size()) + " bytes, expected " +
+                                std::to_string(n));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (omega[size_t(y) * w + x] && (x == 0 || y == 0 || x == w - 1 || y == h - 1))
+        throw std::invalid_argument("VkPoisson: omega contains the border pixel (" + std::to_string(x) + "," +
+                                    std::to_string(y) + ")");
+}
+
+// Builds the plan; false for an empty Omega. Throws std::invalid_argument
+// when Omega is too large (before anything is recorded).
+bool make_plan(int w, int hh, const std::vector<uint8_t>& omega, const VkPoissonOptions& opt, VkPoissonStats& stats,
+               Plan& pl) {
+  pl = Plan{};
+  pl.w = w;
+  pl.hh = hh;
   int x0 = w, x1 = -1, y0 = hh, y1 = -1, count = 0;
   for (int y = 0; y < hh; ++y)
     for (int x = 0; x < w; ++x)
@@ -272,84 +268,66 @@ bool VkPoisson::Impl::run(const Rgba8Image& frame, const Rgba8Image& guide, cons
         ++count;
       }
   stats.unknowns = count;
+  pl.count = count;
   if (count == 0) return false;
-  bx = x0 - 1;
-  by = y0 - 1;
-  W0 = x1 - x0 + 3;
-  H0 = y1 - y0 + 3;
+  pl.bx = x0 - 1;
+  pl.by = y0 - 1;
+  const int W0 = pl.W0 = x1 - x0 + 3;
+  const int H0 = pl.H0 = y1 - y0 + 3;
   if (W0 > kMaxBox || H0 > kMaxBox)
     throw std::invalid_argument("VkPoisson: Omega's bounding box is larger than " + std::to_string(kMaxBox - 2) +
                                 " x " + std::to_string(kMaxBox - 2) + " pixels");
   const int m = std::min(x1 - x0 + 1, y1 - y0 + 1);
-  const double B = double(m + 1) * double(m + 1) / 8.0;
-  stats.bound_factor = B;
+  pl.B = double(m + 1) * double(m + 1) / 8.0;
+  stats.bound_factor = pl.B;
 
-  // Level 0: h = f* - g on the box, boundary-mean start inside Omega.
-  const size_t n0 = size_t(W0) * H0;
-  h.assign(n0 * 4, 0.0f);
-  Level L0;
+  // Level 0: the unknowns (Omega; never on the box's edge) and which have
+  // all 4 neighbours in Omega (the interior row).
+  const size_t n0 = pl.n0();
+  Level& L0 = pl.L0;
   L0.W = W0;
   L0.H = H0;
   L0.unknowns = count;
   L0.unk.assign(n0, 0);
   L0.std_row.assign(n0, 0);
   L0.S = {0, -1, 0, -1, 4, -1, 0, -1, 0};
-  for (int y = 0; y < H0; ++y)
-    for (int x = 0; x < W0; ++x) {
-      const size_t P = size_t(y + by) * w + size_t(x + bx), p = size_t(y) * W0 + x;
-      for (int c = 0; c < 3; ++c) h[p * 4 + c] = float(int(frame.px[P * 4 + c]) - int(guide.px[P * 4 + c]));
-      h[p * 4 + 3] = omega[P] ? 1.0f : 0.0f;
-    }
-  std::vector<int32_t> ints;  // level-0 tiles, then per coarse level its lists (see poisson_config.h)
-  ints.reserve(size_t(count) + 256);
-  double sum[3] = {0, 0, 0};
-  size_t ring = 0;
+  auto in_omega = [&](int x, int y) { return omega[size_t(y + pl.by) * w + size_t(x + pl.bx)] != 0; };
   for (int y = 1; y < H0 - 1; ++y)
     for (int x = 1; x < W0 - 1; ++x) {
+      if (!in_omega(x, y)) continue;
       const size_t p = size_t(y) * W0 + x;
-      if (h[p * 4 + 3] == 0.0f) continue;
       L0.unk[p] = 1;
-      const size_t q[4] = {p - 1, p + 1, p - W0, p + W0};
-      int inner = 0;
-      for (int i = 0; i < 4; ++i) {
-        if (h[q[i] * 4 + 3] != 0.0f) {
-          ++inner;
-        } else {
-          for (int c = 0; c < 3; ++c) sum[c] += h[q[i] * 4 + c];
-          ++ring;
-        }
-      }
+      const int inner = int(in_omega(x - 1, y)) + int(in_omega(x + 1, y)) + int(in_omega(x, y - 1)) +
+                        int(in_omega(x, y + 1));
+      pl.ring += size_t(4 - inner);
       L0.std_row[p] = inner == 4;
     }
-  float init[3];
-  for (int c = 0; c < 3; ++c) init[c] = float(sum[c] / double(ring));  // ring > 0: Omega has a boundary
-  // h = init in Omega, and the level-0 tiles holding an Omega cell
-  // (poisson_tile.comp).
-  const int ntx = (W0 + PV_TILE - 1) / PV_TILE, nty = (H0 + PV_TILE - 1) / PV_TILE;
-  const int tiles_off = int(ints.size());
+  // The level-0 tiles holding an Omega cell (poisson_tile.comp).
+  std::vector<int32_t>& ints = pl.ints;  // level-0 tiles, then per coarse level its lists (see poisson_config.h)
+  ints.reserve(size_t(count) + 256);
+  pl.ntx = (W0 + PV_TILE - 1) / PV_TILE;
+  pl.nty = (H0 + PV_TILE - 1) / PV_TILE;
+  pl.tiles_off = int(ints.size());
   {
-    std::vector<uint8_t> used(size_t(ntx) * nty, 0);
+    std::vector<uint8_t> used(size_t(pl.ntx) * pl.nty, 0);
     for (int y = 1; y < H0 - 1; ++y)
-      for (int x = 1; x < W0 - 1; ++x) {
-        float* v = h.data() + (size_t(y) * W0 + x) * 4;
-        if (v[3] == 0.0f) continue;
-        for (int c = 0; c < 3; ++c) v[c] = init[c];
-        used[size_t(y / PV_TILE) * ntx + size_t(x / PV_TILE)] = 1;
-      }
+      for (int x = 1; x < W0 - 1; ++x)
+        if (L0.unk[size_t(y) * W0 + x]) used[size_t(y / PV_TILE) * pl.ntx + size_t(x / PV_TILE)] = 1;
     for (size_t t = 0; t < used.size(); ++t)
       if (used[t]) ints.push_back(int32_t(t));
   }
-  const int tiles_n = int(ints.size()) - tiles_off;
+  pl.tiles_n = int(ints.size()) - pl.tiles_off;
 
   // Coarse hierarchy, its lists and metadata.
-  std::vector<Level> lev;
+  std::vector<Level>& lev = pl.lev;
   lev.push_back(coarsen(L0));
   while (lev.back().unknowns > PV_COARSEST_MAX && int(lev.size()) < PV_MAX_COARSE) lev.push_back(coarsen(lev.back()));
   const Level& CL = lev.back();
   if (CL.unknowns > PV_COARSEST_MAX) throw std::logic_error("VkPoisson: coarsest level too large");
   stats.levels = int(lev.size()) + 1;
-  const int nlev = int(lev.size());
-  std::vector<std::array<int32_t, PV_META>> meta(static_cast<size_t>(nlev));
+  const int nlev = pl.nlev = int(lev.size());
+  std::vector<std::array<int32_t, PV_META>>& meta = pl.meta;
+  meta.resize(static_cast<size_t>(nlev));
   size_t work_cells = 0, st_texels = 0;
   for (int l = 0; l < nlev; ++l) {
     const Level& L = lev[size_t(l)];
@@ -379,6 +357,7 @@ bool VkPoisson::Impl::run(const Rgba8Image& frame, const Rgba8Image& guide, cons
     }
     if (mt[17] != L.unknowns) throw std::logic_error("VkPoisson: list size mismatch");
   }
+  pl.work_cells = work_cells;
   // lavapipe ends an invocation's loops after 65,535 iterations counted over
   // all loops of the shader together; the single coarse workgroup walks
   // every coarse list, so bound its total (the level loops, sweeps and
@@ -401,10 +380,11 @@ bool VkPoisson::Impl::run(const Rgba8Image& frame, const Rgba8Image& guide, cons
                                   std::to_string(total) + " loop iterations > " + std::to_string(kLoopBudget) + ")");
   }
   for (int l = 0; l < nlev; ++l) meta[size_t(l)][19] = int32_t(st_texels + 3 * size_t(l));  // S texels
-  const int meta_off = int(ints.size());
+  pl.meta_off = int(ints.size());
   for (const auto& mt : meta) ints.insert(ints.end(), mt.begin(), mt.end());
 
-  std::vector<float> stv((st_texels + 3 * size_t(nlev)) * 4, 0.0f);
+  std::vector<float>& stv = pl.stv;
+  stv.assign((st_texels + 3 * size_t(nlev)) * 4, 0.0f);
   for (int l = 0; l < nlev; ++l) {
     const Level& L = lev[size_t(l)];
     const size_t n = size_t(L.W) * L.H;
@@ -421,7 +401,8 @@ bool VkPoisson::Impl::run(const Rgba8Image& frame, const Rgba8Image& guide, cons
   // Coarsest level: dense inverse (double, then float), row-major, in the
   // order of its unknown list.
   const int nc = CL.unknowns;
-  std::vector<float> dv(size_t(nc) * nc + 4, 0.0f);
+  std::vector<float>& dv = pl.dv;
+  dv.assign(size_t(nc) * nc + 4, 0.0f);
   if (nc > 0) {
     const int32_t* idx = ints.data() + meta.back()[16];
     Eigen::MatrixXd A = Eigen::MatrixXd::Zero(nc, nc);
@@ -443,47 +424,181 @@ bool VkPoisson::Impl::run(const Rgba8Image& frame, const Rgba8Image& guide, cons
     for (int i = 0; i < nc; ++i)
       for (int j = 0; j < nc; ++j) dv[size_t(i) * nc + j] = float(Ai(i, j));
   }
+  return true;
+}
 
-  // Device buffers (kept between calls) and uploads.
-  const int W1 = lev[0].W;
-  const int max_cycles = opt.max_cycles;
-  const bool certified = opt.rule == VkPoissonOptions::Rule::kCertified;
-  // slots: [k] = max update of cycle k, [M + k] = max|r| after k cycles,
-  // [2M - 1] = scratch (residuals that only feed the restriction).
-  const int M = max_cycles + 2, scratch = 2 * M - 1;
+struct InitPC {
+  PV_INIT_PC_FIELDS
+};
+static_assert(sizeof(InitPC) == 64);
+
+}  // namespace
+
+struct VkPoisson::Impl {
+  vk::Context& ctx;
+  vk::Kernel resid_full_k, resid_red_k, tile_k, coarse_k;
+  // The device start (poisson_init.comp, modes 0-4) and the final image
+  // (poisson_compose.comp), for solve_device.
+  std::unique_ptr<vk::Kernel> init_k[5], compose_k;
+  vk::Recorder rec;
+  DevBuf u0, u0b, work, st, dense, ints, slots;  // u0, u0b: level 0, ping-pong
+  DevBuf omega_box;                              // solve_device: Omega on the box, one byte a cell
+  DevBuf* result = nullptr;                      // the buffer holding the last solve's iterate
+  int slot_words = 0;                            // words of `slots` in use
+
+  explicit Impl(vk::Context& c)
+      : ctx(c),
+        resid_full_k(c, "poisson_resid.comp", resid_bindings(), sizeof(FinePC), {PV_FINE_LOCAL, 0}),
+        resid_red_k(c, "poisson_resid.comp", resid_bindings(), sizeof(FinePC), {PV_FINE_LOCAL, 1}),
+        tile_k(c, "poisson_tile.comp",
+               {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+               sizeof(FinePC), {PV_TILE_LOCAL}),
+        coarse_k(c, "poisson_coarse.comp",
+                 {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                  VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
+                 sizeof(CoarsePC), {PV_COARSE_WG}),
+        rec(c, 8 * 64 + 8) {}
+
+  static std::vector<VkDescriptorType> resid_bindings() {
+    return {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER};
+  }
+
+  // The device-start kernels, made on first use (solve() never needs them).
+  void make_device_kernels() {
+    if (compose_k) return;
+    const auto S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    for (uint32_t mode = 0; mode < 5; ++mode)
+      init_k[mode] = std::make_unique<vk::Kernel>(
+          ctx, "poisson_init.comp",
+          std::vector<VkDescriptorType>{S, S, S, S, S, S, S, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER},
+          uint32_t(sizeof(InitPC)), std::vector<uint32_t>{mode});
+    compose_k = std::make_unique<vk::Kernel>(ctx, "poisson_compose.comp", std::vector<VkDescriptorType>{S, S, S, S, S},
+                                             uint32_t(sizeof(InitPC)));
+  }
+
+  // Solves on Omega's box from the pixels on the host; returns false for an
+  // empty Omega. On return `h` holds vec4 per level-0 cell (rgb = h, a = 1 in
+  // Omega) and (bx, by, W0, H0) the box.
+  bool run(const Rgba8Image& frame, const Rgba8Image& guide, const std::vector<uint8_t>& omega,
+           const VkPoissonOptions& opt, VkPoissonStats& stats, std::vector<float>& h, int& bx, int& by, int& W0,
+           int& H0);
+
+  // The device-resident solve (VkPoisson::solve_device).
+  void run_device(vk::Recorder& r, const vk::Buffer& frame, const vk::Buffer& guide, int w, int hh,
+                  const std::vector<uint8_t>& omega, const vk::Buffer& out, const VkPoissonOptions& opt,
+                  VkPoissonStats& stats);
+
+  // Sizes the device buffers for the plan and uploads what depends on Omega
+  // only (stencils, coarsest inverse, lists). `slot_words`: the size of the
+  // slots buffer.
+  void prepare(vk::Recorder& r, const Plan& pl, int slot_words, std::vector<int32_t>& ints_v);
+
+  // The V-cycle batches (stopping rule of poisson_vk.h) on the prepared
+  // buffers, whose start (u0, u0b, work, slots) is recorded in `r` or
+  // written. `h` non-null: each batch downloads the iterate into it (solve()).
+  // Timestamps: `lb` marks a batch, `lp` + "resid"/"coarse"/"smooth" the
+  // kernels with opt.profile; gpu_ms sums every stage of `r`'s submits whose
+  // label starts with `lb`. `check` (optional) runs after the first submit
+  // on the downloaded slots.
+  void iterate(vk::Recorder& r, const Plan& pl, const VkPoissonOptions& opt, VkPoissonStats& stats, double r_start,
+               std::vector<float>* h, const std::string& lb, const std::string& lp,
+               const std::function<void(const std::vector<uint32_t>&)>& check);
+
+  // Into `b` now when it is host-visible, else staged through `r`.
+  static void upload(vk::Recorder& r, const DevBuf& b, const void* src, size_t bytes) {
+    if (b.buf.mapped())
+      std::memcpy(b.buf.mapped(), src, bytes);  // unified memory (lavapipe): no staging copy
+    else
+      r.upload(b.buf, src, bytes);
+  }
+};
+
+void VkPoisson::Impl::prepare(vk::Recorder& r, const Plan& pl, int slot_words, std::vector<int32_t>& ints_v) {
+  const size_t n0 = pl.n0();
   u0.ensure(ctx, n0 * 16, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
             VK_FORMAT_R32G32B32A32_SFLOAT);
-  work.ensure(ctx, work_cells * 16,
+  work.ensure(ctx, pl.work_cells * 16,
               VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT |
                   VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
               VK_FORMAT_R32G32B32A32_SFLOAT);
-  st.ensure(ctx, stv.size() * 4, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, VK_FORMAT_R32G32B32A32_SFLOAT);
-  dense.ensure(ctx, dv.size() * 4, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, VK_FORMAT_R32_SFLOAT);
-  ints.resize((ints.size() + 3) / 4 * 4, 0);
-  this->ints.ensure(ctx, ints.size() * 4, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, VK_FORMAT_R32_SINT);
-  slots.ensure(ctx, size_t(2 * M) * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  st.ensure(ctx, pl.stv.size() * 4, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, VK_FORMAT_R32G32B32A32_SFLOAT);
+  dense.ensure(ctx, pl.dv.size() * 4, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, VK_FORMAT_R32_SFLOAT);
+  ints_v.resize((ints_v.size() + 3) / 4 * 4, 0);
+  ints.ensure(ctx, ints_v.size() * 4, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, VK_FORMAT_R32_SINT);
+  this->slot_words = slot_words;
+  slots.ensure(ctx, size_t(slot_words) * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   u0b.ensure(ctx, n0 * 16, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
              VK_FORMAT_R32G32B32A32_SFLOAT);
-  upload(u0, h.data(), n0 * 16);
-  upload(u0b, h.data(), n0 * 16);  // the fixed cells, which the tile kernel never writes
-  upload(st, stv.data(), stv.size() * 4);
-  upload(dense, dv.data(), dv.size() * 4);
-  upload(this->ints, ints.data(), ints.size() * 4);
+  upload(r, st, pl.stv.data(), pl.stv.size() * 4);
+  upload(r, dense, pl.dv.data(), pl.dv.size() * 4);
+  upload(r, ints, ints_v.data(), ints_v.size() * 4);
+}
+
+bool VkPoisson::Impl::run(const Rgba8Image& frame, const Rgba8Image& guide, const std::vector<uint8_t>& omega,
+                          const VkPoissonOptions& opt, VkPoissonStats& stats, std::vector<float>& h, int& bx,
+                          int& by, int& W0, int& H0) {
+  check_options(opt);
+  check_inputs(frame, guide, omega);
+  const auto t_setup = Clock::now();
+  const int w = frame.width;
+  Plan pl;
+  if (!make_plan(frame.width, frame.height, omega, opt, stats, pl)) return false;
+  bx = pl.bx;
+  by = pl.by;
+  W0 = pl.W0;
+  H0 = pl.H0;
+
+  // Level 0: h = f* - g on the box, boundary-mean start inside Omega.
+  const size_t n0 = pl.n0();
+  h.assign(n0 * 4, 0.0f);
+  for (int y = 0; y < H0; ++y)
+    for (int x = 0; x < W0; ++x) {
+      const size_t P = size_t(y + by) * w + size_t(x + bx), p = size_t(y) * W0 + x;
+      for (int c = 0; c < 3; ++c) h[p * 4 + c] = float(int(frame.px[P * 4 + c]) - int(guide.px[P * 4 + c]));
+      h[p * 4 + 3] = omega[P] ? 1.0f : 0.0f;
+    }
+  double sum[3] = {0, 0, 0};
+  for (int y = 1; y < H0 - 1; ++y)
+    for (int x = 1; x < W0 - 1; ++x) {
+      const size_t p = size_t(y) * W0 + x;
+      if (!pl.L0.unk[p]) continue;
+      const size_t q[4] = {p - 1, p + 1, p - W0, p + W0};
+      for (int i = 0; i < 4; ++i)
+        if (!pl.L0.unk[q[i]])
+          for (int c = 0; c < 3; ++c) sum[c] += h[q[i] * 4 + c];
+    }
+  float init[3];
+  for (int c = 0; c < 3; ++c) init[c] = float(sum[c] / double(pl.ring));  // ring > 0: Omega has a boundary
+  for (size_t p = 0; p < n0; ++p)
+    if (pl.L0.unk[p])
+      for (int c = 0; c < 3; ++c) h[p * 4 + c] = init[c];
+
+  // Device buffers (kept between calls) and uploads.
+  const int M = opt.max_cycles + 2;
+  std::vector<int32_t> ints_v = pl.ints;
+  prepare(rec, pl, 2 * M, ints_v);
+  upload(rec, u0, h.data(), n0 * 16);
+  upload(rec, u0b, h.data(), n0 * 16);  // the fixed cells, which the tile kernel never writes
   double r_start = 0;  // max|r| of the start
   // The work buffer starts at 0 except level 1's right side for the first
   // cycle: the restricted residual of the start (nonzero only next to
   // Omega's boundary), computed here, which saves a dispatch.
   {
+    const Level& L0 = pl.L0;
+    const std::vector<Level>& lev = pl.lev;
     std::vector<float> staging;
     float* wv = static_cast<float*>(work.buf.mapped());
     if (!wv) {
-      staging.assign(work_cells * 4, 0.0f);
+      staging.assign(pl.work_cells * 4, 0.0f);
       wv = staging.data();
     } else {
-      std::memset(wv, 0, work_cells * 16);
+      std::memset(wv, 0, pl.work_cells * 16);
     }
-    const int W1c = lev[0].W, H1c = lev[0].H;
-    float* f1 = wv + (size_t(meta[0][2]) + size_t(W1c) * H1c) * 4;
+    const int W1c = lev[0].W;
+    float* f1 = wv + (size_t(pl.meta[0][2]) + size_t(W1c) * lev[0].H) * 4;
     // h is constant in Omega: r = 0 exactly at cells whose 4 neighbours are
     // in Omega; the others scatter w(dx) w(dy) r to their level-1 parents.
     for (int y = 1; y < H0 - 1; ++y)
@@ -508,81 +623,110 @@ bool VkPoisson::Impl::run(const Rgba8Image& frame, const Rgba8Image& guide, cons
   }
   rec.fill(slots.buf, 0u, 0, size_t(2 * M) * 4);
   stats.setup_ms = ms_since(t_setup);
+  iterate(rec, pl, opt, stats, r_start, &h, "batch", "", nullptr);
+  return true;
+}
 
+void VkPoisson::Impl::iterate(vk::Recorder& r, const Plan& pl, const VkPoissonOptions& opt, VkPoissonStats& stats,
+                              double r_start, std::vector<float>* h, const std::string& lb, const std::string& lp,
+                              const std::function<void(const std::vector<uint32_t>&)>& check) {
+  const std::vector<std::array<int32_t, PV_META>>& meta = pl.meta;
+  const std::vector<Level>& lev = pl.lev;
+  const int max_cycles = opt.max_cycles;
+  const bool certified = opt.rule == VkPoissonOptions::Rule::kCertified;
+  const double B = pl.B;
+  // slots: [k] = max update of cycle k, [M + k] = max|r| after k cycles,
+  // [2M - 1] = scratch (residuals that only feed the restriction).
+  const int M = max_cycles + 2, scratch = 2 * M - 1;
+  const size_t slot_bytes = size_t(slot_words) * 4;  // solve_device keeps its start's values after word 2M
   FinePC fpc{};
-  fpc.w0 = W0;
-  fpc.h0 = H0;
-  fpc.w1 = W1;
+  fpc.w0 = pl.W0;
+  fpc.h0 = pl.H0;
+  fpc.w1 = lev[0].W;
   fpc.u1_base = meta[0][2];
   fpc.f1_base = meta[0][2] + lev[0].W * lev[0].H;
-  fpc.ntx = ntx;
+  fpc.ntx = pl.ntx;
   CoarsePC cpc{};
-  cpc.nlev = nlev;
-  cpc.meta_off = meta_off;
+  cpc.nlev = pl.nlev;
+  cpc.meta_off = pl.meta_off;
   cpc.nu1 = opt.coarse_pre;
   cpc.nu2 = opt.coarse_post;
   DevBuf* cur = &u0;  // the buffer holding the current iterate
   DevBuf* other = &u0b;
   const std::vector<vk::Binding> bco = {vk::Binding::texel(work.view), vk::Binding::texel(st.view),
                                         vk::Binding::texel(dense.view), vk::Binding::texel(this->ints.view)};
-  auto mark = [&](const char* what) {
-    if (opt.profile) rec.timestamp(what);
+  const std::string l_resid = lp + "resid", l_coarse = lp + "coarse", l_smooth = lp + "smooth";
+  auto mark = [&](const std::string& what) {
+    if (opt.profile) r.timestamp(what);
   };
   // Level-0 state: whether the iterate comes from a black half-sweep (then
   // black residuals are 0 up to rounding and the red-only residual kernel
   // suffices for the restriction) and whether f1 matches the iterate.
   bool after_black = false, f1_current = true;
   auto resid = [&](bool full, int slot) {
-    mark("resid");
+    mark(l_resid);
     fpc.slot = slot;
     fpc.list_off = meta[0][16];
     fpc.list_n = lev[0].unknowns;
-    rec.dispatch(full || !after_black ? resid_full_k : resid_red_k,
-                 {vk::Binding::texel(cur->view), vk::Binding::buffer_of(work.buf), vk::Binding::buffer_of(slots.buf),
-                  vk::Binding::texel(this->ints.view)},
-                 &fpc, sizeof fpc, PV_FINE_WGS);
+    r.dispatch(full || !after_black ? resid_full_k : resid_red_k,
+               {vk::Binding::texel(cur->view), vk::Binding::buffer_of(work.buf), vk::Binding::buffer_of(slots.buf),
+                vk::Binding::texel(this->ints.view)},
+               &fpc, sizeof fpc, PV_FINE_WGS);
     f1_current = true;
   };
-  std::vector<uint32_t> rs(size_t(2 * M), 0);
+  std::vector<uint32_t> rs(slot_bytes / 4, 0);
   auto slot_value = [&](int k) {
     float f;
     std::memcpy(&f, &rs[size_t(k)], 4);
     return double(f);
   };
+  auto mine = [&](const std::string& label) { return label.compare(0, lb.size(), lb) == 0 || label.compare(0, lp.size(), lp) == 0; };
   int done = 0;
   int batch = opt.tol > 0 ? std::min(opt.first_batch, max_cycles) : max_cycles;
   double q_prev = certified ? B * r_start : -1;  // the rule's quantity at the end of the previous batch
+  bool q_prev_pending = certified && check;      // r_start comes with the first batch's slots (solve_device)
   int prev_done = 0;
   for (;;) {
     if (opt.profile) batch = std::min(batch, 100);  // 4 timestamps a cycle
-    if (!opt.profile) rec.timestamp("batch");
+    if (!opt.profile) r.timestamp(lb);
     for (int k = 1; k <= batch; ++k) {
       if (!f1_current) resid(false, scratch);
-      mark("coarse");
-      rec.dispatch(coarse_k, bco, &cpc, sizeof cpc, 1);
-      mark("smooth");
+      mark(l_coarse);
+      r.dispatch(coarse_k, bco, &cpc, sizeof cpc, 1);
+      mark(l_smooth);
       fpc.slot = done + k;
-      fpc.list_off = tiles_off;
-      fpc.list_n = tiles_n;
-      rec.dispatch(tile_k,
-                   {vk::Binding::texel(cur->view), vk::Binding::buffer_of(other->buf), vk::Binding::texel(work.view),
-                    vk::Binding::texel(this->ints.view), vk::Binding::buffer_of(slots.buf)},
-                   &fpc, sizeof fpc, PV_TILE_WGS);
+      fpc.list_off = pl.tiles_off;
+      fpc.list_n = pl.tiles_n;
+      r.dispatch(tile_k,
+                 {vk::Binding::texel(cur->view), vk::Binding::buffer_of(other->buf), vk::Binding::texel(work.view),
+                  vk::Binding::texel(this->ints.view), vk::Binding::buffer_of(slots.buf)},
+                 &fpc, sizeof fpc, PV_TILE_WGS);
       std::swap(cur, other);
       after_black = true;
       f1_current = false;
     }
     if (certified) resid(true, M + done + batch);
-    rec.download(slots.buf, rs.data(), size_t(2 * M) * 4);
-    rec.download(cur->buf, h.data(), n0 * 16);
-    rec.submit();
-    stats.gpu_ms += rec.gpu_ms_total();
-    for (const auto& sg : rec.stages()) {
-      if (sg.label == std::string("resid")) stats.gpu_ms_resid += sg.ms;
-      if (sg.label == std::string("coarse")) stats.gpu_ms_coarse += sg.ms;
-      if (sg.label == std::string("smooth")) stats.gpu_ms_smooth += sg.ms;
+    if (h) {
+      r.download(slots.buf, rs.data(), size_t(2 * M) * 4);
+      r.download(cur->buf, h->data(), pl.n0() * 16);
+    } else {
+      r.download(slots.buf, rs.data(), slot_bytes);
+    }
+    r.submit();
+    for (const auto& sg : r.stages()) {
+      if (mine(sg.label)) stats.gpu_ms += sg.ms;
+      if (sg.label == l_resid) stats.gpu_ms_resid += sg.ms;
+      if (sg.label == l_coarse) stats.gpu_ms_coarse += sg.ms;
+      if (sg.label == l_smooth) stats.gpu_ms_smooth += sg.ms;
     }
     ++stats.submits;
+    if (check && done == 0) check(rs);
+    if (q_prev_pending) {
+      float f;
+      std::memcpy(&f, &rs[size_t(2 * M)], 4);
+      q_prev = B * double(f);
+      q_prev_pending = false;
+    }
     done += batch;
     stats.cycles = done;
     if (done > 0) stats.last_update = slot_value(done);
@@ -628,7 +772,114 @@ bool VkPoisson::Impl::run(const Rgba8Image& frame, const Rgba8Image& guide, cons
     }
     batch = int(std::clamp(need, 1.0, double(max_cycles - done)));
   }
-  return true;
+  result = cur;
+}
+
+void VkPoisson::Impl::run_device(vk::Recorder& r, const vk::Buffer& frame, const vk::Buffer& guide, int w, int hh,
+                                 const std::vector<uint8_t>& omega, const vk::Buffer& out,
+                                 const VkPoissonOptions& opt, VkPoissonStats& stats) {
+  check_options(opt);
+  if (w <= 0 || hh <= 0) throw std::invalid_argument("VkPoisson::solve_device: image size must be positive");
+  const size_t img = size_t(w) * size_t(hh) * 4;
+  for (const vk::Buffer* b : {&frame, &guide, &out})
+    if (!*b || b->size() < img)
+      throw std::invalid_argument("VkPoisson::solve_device: a buffer has " + std::to_string(*b ? b->size() : 0) +
+                                  " bytes, needs " + std::to_string(img));
+  if (out.handle() == frame.handle() || out.handle() == guide.handle())
+    throw std::invalid_argument("VkPoisson::solve_device: out is also an input");
+  check_omega(w, hh, omega);
+  make_device_kernels();
+  const auto t_setup = Clock::now();
+  Plan pl;
+  const bool any = make_plan(w, hh, omega, opt, stats, pl);
+  InitPC pc{};
+  pc.w = w;
+  pc.h_img = hh;
+  const auto S = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  auto compose = [&] {
+    r.timestamp("poisson");
+    const DevBuf& hb = result ? *result : u0;
+    r.dispatch(*compose_k,
+               {vk::Binding::buffer_of(frame), vk::Binding::buffer_of(guide), vk::Binding::buffer_of(omega_box.buf),
+                vk::Binding::buffer_of(hb.buf), vk::Binding::buffer_of(out)},
+               &pc, sizeof pc, uint32_t((w + 7) / 8), uint32_t((hh + 7) / 8));
+  };
+  if (!any) {  // the frame (an empty box: the kernel reads neither Omega nor h)
+    omega_box.ensure(ctx, 4, S);
+    u0.ensure(ctx, 16, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | S, VK_FORMAT_R32G32B32A32_SFLOAT);
+    result = nullptr;
+    stats.converged = true;
+    stats.setup_ms = ms_since(t_setup);
+    compose();
+    return;
+  }
+  // slots: the batches' 2M words, then the start's: [2M] max|r| of the
+  // start (float bits), [2M + 1 .. 3] the ring sums of f* - g (int), [2M + 4
+  // .. 6] the boundary-mean start (float bits).
+  const int M = opt.max_cycles + 2;
+  const size_t n0 = pl.n0();
+  std::vector<int32_t> ints_v = pl.ints;
+  // The ring: every fixed cell next to Omega with how many Omega cells it
+  // is next to (its weight in the boundary mean).
+  pc.ring_off = int(ints_v.size());
+  for (int y = 0; y < pl.H0; ++y)
+    for (int x = 0; x < pl.W0; ++x) {
+      const size_t q = size_t(y) * pl.W0 + x;
+      if (pl.L0.unk[q]) continue;
+      const int n = (x > 0 && pl.L0.unk[q - 1]) + (x + 1 < pl.W0 && pl.L0.unk[q + 1]) +
+                    (y > 0 && pl.L0.unk[q - size_t(pl.W0)]) + (y + 1 < pl.H0 && pl.L0.unk[q + size_t(pl.W0)]);
+      if (n == 0) continue;
+      ints_v.push_back(int32_t(q));
+      ints_v.push_back(n);
+      ++pc.ring_n;
+    }
+  prepare(r, pl, 2 * M + 8, ints_v);
+  std::vector<uint8_t> ob((n0 + 3) / 4 * 4, 0);
+  std::copy(pl.L0.unk.begin(), pl.L0.unk.end(), ob.begin());
+  omega_box.ensure(ctx, ob.size(), S);
+  upload(r, omega_box, ob.data(), ob.size());
+  r.fill(work.buf, 0u, 0, pl.work_cells * 16);
+  r.fill(slots.buf, 0u, 0, size_t(slot_words) * 4);
+  stats.setup_ms = ms_since(t_setup);
+
+  pc.bx = pl.bx;
+  pc.by = pl.by;
+  pc.w0 = pl.W0;
+  pc.h0 = pl.H0;
+  pc.w1 = pl.lev[0].W;
+  pc.f1_base = pl.meta[0][2] + pl.lev[0].W * pl.lev[0].H;
+  pc.list_off = pl.meta[0][16];
+  pc.list_n = pl.lev[0].unknowns;
+  pc.ring = int(pl.ring);
+  pc.slot = 2 * M;
+  const std::vector<vk::Binding> b = {vk::Binding::buffer_of(frame),    vk::Binding::buffer_of(guide),
+                                      vk::Binding::buffer_of(omega_box.buf), vk::Binding::buffer_of(u0.buf),
+                                      vk::Binding::buffer_of(u0b.buf),  vk::Binding::buffer_of(work.buf),
+                                      vk::Binding::buffer_of(slots.buf), vk::Binding::texel(ints.view)};
+  auto groups = [](size_t n) { return uint32_t((n + 63) / 64); };
+  r.timestamp("poisson");
+  r.dispatch(*init_k[0], b, &pc, sizeof pc, groups(size_t(pc.ring_n)));  // ring sums
+  r.dispatch(*init_k[1], b, &pc, sizeof pc, 1);                          // the boundary mean
+  r.dispatch(*init_k[2], b, &pc, sizeof pc, groups(n0));                 // h's start
+  r.dispatch(*init_k[3], b, &pc, sizeof pc, groups(size_t(pc.list_n)));  // level 1's right side
+  if (opt.rule == VkPoissonOptions::Rule::kCertified) r.dispatch(*init_k[4], b, &pc, sizeof pc, groups(n0));
+  // The start's boundary mean is computed on the device in integers (the
+  // host's double quotient, then float); check it against the host's
+  // arithmetic on the sums that come back with the first batch's slots.
+  const size_t ring = pl.ring;
+  auto check = [ring, M](const std::vector<uint32_t>& rs) {
+    for (int c = 0; c < 3; ++c) {
+      const int32_t sum = int32_t(rs[size_t(2 * M + 1 + c)]);
+      const float want = float(double(sum) / double(ring));
+      float got;
+      std::memcpy(&got, &rs[size_t(2 * M + 4 + c)], 4);
+      if (std::memcmp(&want, &got, 4) != 0)
+        throw std::logic_error("VkPoisson::solve_device: the device's boundary mean differs from the host's (" +
+                               std::to_string(got) + " vs " + std::to_string(want) + ")");
+    }
+  };
+  iterate(r, pl, opt, stats, 0.0, nullptr, "poisson", "poisson.", check);
+  compose();
 }
 
 VkPoisson::VkPoisson(vk::Context& ctx) : impl_(std::make_unique<Impl>(ctx)) {}
@@ -683,6 +934,16 @@ PoissonSolution VkPoisson::solve_float(const Rgba8Image& frame, const Rgba8Image
   st.wall_ms = ms_since(t0);
   if (stats) *stats = st;
   return sol;
+}
+
+void VkPoisson::solve_device(vk::Recorder& rec, const vk::Buffer& frame, const vk::Buffer& guide, int width,
+                             int height, const std::vector<uint8_t>& omega, const vk::Buffer& out,
+                             const VkPoissonOptions& opt, VkPoissonStats* stats) {
+  const auto t0 = Clock::now();
+  VkPoissonStats st;
+  impl_->run_device(rec, frame, guide, width, height, omega, out, opt, st);
+  st.wall_ms = ms_since(t0);
+  if (stats) *stats = st;
 }
 
 }  // namespace im

@@ -75,8 +75,10 @@
 
 namespace im {
 namespace vk {
+class Buffer;
 class Context;
-}
+class Recorder;
+}  // namespace vk
 
 struct VkPoissonOptions {
   enum class Rule { kEstimate, kCertified };
@@ -126,6 +128,32 @@ class VkPoisson {
   // (std::invalid_argument).
   Rgba8Image solve(const Rgba8Image& frame, const Rgba8Image& guide, const std::vector<uint8_t>& omega,
                    const VkPoissonOptions& opt = {}, VkPoissonStats* stats = nullptr);
+
+  // solve() for a frame kept on the device (pipeline/frame_chain.h): the
+  // same bytes, with `frame` and `guide` in device buffers in
+  // composite/mouth_warp_vk.h's image layout (packed RGBA8, one uint a pixel,
+  // row-major, width x height, STORAGE_BUFFER usage) and Omega on the host
+  // (the plan, hierarchy and stencils depend on Omega only). What solve()
+  // computes from the pixels on the host (h's start f* - g and its
+  // boundary mean, level 1's first right side) is computed on the device
+  // (shaders/poisson_init.comp; the boundary mean in integer arithmetic
+  // that reproduces the host's double quotient, checked against it on the
+  // sums read back with the first batch: std::logic_error if they differ).
+  // `rec` may hold earlier work (what writes `guide`, say): the call adds
+  // the start and the first batch to it and submits it, then one submit per
+  // further batch; each submit reads back only the small convergence slots
+  // (a few hundred bytes), never an image. On return the composition into
+  // `out` (image layout, a storage buffer other than the inputs) is
+  // recorded in `rec` but NOT submitted: the caller records what uses `out`
+  // and submits (before the next solve or solve_device of this VkPoisson).
+  // Timestamps (when `rec` has them): the stages labelled "poisson" (and
+  // "poisson.resid" etc. with opt.profile, which needs many slots); stats'
+  // gpu_ms sums those of the submits made here (the composition's stage is
+  // in the caller's submit; Recorder::keep_history collects all).
+  // An empty Omega records a copy of the frame into `out` and submits nothing.
+  void solve_device(vk::Recorder& rec, const vk::Buffer& frame, const vk::Buffer& guide, int width, int height,
+                    const std::vector<uint8_t>& omega, const vk::Buffer& out, const VkPoissonOptions& opt = {},
+                    VkPoissonStats* stats = nullptr);
 
   // The unrounded result: g + h (float h) inside Omega, the frame outside.
   PoissonSolution solve_float(const Rgba8Image& frame, const Rgba8Image& guide, const std::vector<uint8_t>& omega,
