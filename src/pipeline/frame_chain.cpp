@@ -1,0 +1,146 @@
+#include "pipeline/frame_chain.h"
+
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include "composite/mouth_warp.h"
+#include "composite/mouth_warp_check.h"
+#include "composite/mouth_warp_vk.h"
+#include "detail/grid.h"
+#include "detail/patch_search_vk.h"
+#include "detail/poisson.h"
+#include "detail/poisson_vk.h"
+#include "vk/recorder.h"
+#include "vk/resources.h"
+
+namespace im::pipeline {
+
+struct FrameChain::Impl {
+  vk::Context& ctx;
+  int W, H;
+  VkPatchSearch search;
+  VkPoisson poisson;
+  composite::VkMouthWarp warp;
+  vk::Recorder rec;
+  // Kept and grown between frames: the raster's colour, the crop mask, the
+  // crop, the NNF, the blend, the Poisson's result, the pasted frame and alpha.
+  vk::Buffer raster, crop_mask, crop, nnf, blended, detailed, out, alpha;
+
+  Impl(vk::Context& c, const MouthDb& db)
+      : ctx(c), W(db.width), H(db.height), search(c, im::view(db)), poisson(c), warp(c), rec(c, 64) {
+    rec.keep_history(true);
+  }
+
+  void fit(vk::Buffer& b, size_t bytes, VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT) {
+    bytes = std::max<size_t>(bytes, 16);
+    if (b && b.size() >= bytes) return;
+    b.reset();
+    b = vk::Buffer(ctx, bytes, usage);
+  }
+  // Into `b` now when it is host-visible (nothing pending reads it: every
+  // frame ends with a submit), else staged through the recorder.
+  void upload(const vk::Buffer& b, const void* src, size_t bytes) {
+    if (b.mapped())
+      std::memcpy(b.mapped(), src, bytes);
+    else
+      rec.upload(b, src, bytes);
+  }
+};
+
+FrameChain::FrameChain(vk::Context& ctx, const MouthDb& db) : impl_(std::make_unique<Impl>(ctx, db)) {}
+FrameChain::~FrameChain() = default;
+int FrameChain::width() const { return impl_->W; }
+int FrameChain::height() const { return impl_->H; }
+
+FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<uint8_t>& mask,
+                                   const composite::MouthAlign& a, const DetailOptions& opt) {
+  Impl& m = *impl_;
+  composite::detail::check_crop(raster, a, "FrameChain::run");
+  if (a.db_width != m.W || a.db_height != m.H)
+    throw std::invalid_argument("FrameChain::run: the alignment's database size " +
+                                composite::detail::size_text(a.db_width, a.db_height) + " is not the database's " +
+                                composite::detail::size_text(m.W, m.H));
+  const int w = raster.width, h = raster.height;
+  Result res;
+  // On the host, from the mask alone: the crop mask, the queries, covered, Omega.
+  const std::vector<uint8_t> cmask = composite::crop_mask_ref(mask, w, h, a);
+  if (std::none_of(cmask.begin(), cmask.end(), [](uint8_t v) { return v > kMaskThreshold; })) {
+    // paste_ref under an all-zero mask: alpha 0 everywhere, the raster's bytes.
+    res.frame = raster;
+    res.alpha.assign(size_t(w) * size_t(h), 0);
+    return res;
+  }
+  const Grid g = Grid::for_size(m.W, m.H);
+  const std::vector<PatchPos> queries = searched_patches(g, cmask.data());
+  res.detail.searched = queries.size();
+  std::vector<uint8_t> omega;
+  if (opt.seamless) {
+    std::vector<uint8_t> covered(size_t(m.W) * m.H, 0);
+    for (const PatchPos& q : queries)
+      for (int y = kStride * q.row; y < kStride * q.row + kPatch; ++y)
+        std::fill_n(covered.begin() + std::ptrdiff_t(size_t(y) * m.W + size_t(kStride * q.col)), kPatch, uint8_t(1));
+    omega = seamless_region(m.W, m.H, cmask, covered);
+  }
+
+  using Warp = composite::VkMouthWarp;
+  m.fit(m.raster, Warp::image_bytes(w, h));
+  m.fit(m.crop_mask, Warp::mask_bytes(m.W, m.H));
+  m.fit(m.crop, Warp::image_bytes(m.W, m.H), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+  m.fit(m.nnf, std::max<size_t>(queries.size(), 1) * 16);
+  m.fit(m.blended, Warp::image_bytes(m.W, m.H));
+  m.fit(m.detailed, Warp::image_bytes(m.W, m.H));
+  m.fit(m.out, Warp::image_bytes(w, h));
+  m.fit(m.alpha, Warp::mask_bytes(w, h));
+
+  vk::Recorder& r = m.rec;
+  r.clear_history();
+  const int submits0 = r.submits(), downloads0 = r.downloads();
+  m.upload(m.raster, raster.px.data(), raster.px.size());
+  {
+    std::vector<uint8_t> padded(Warp::mask_bytes(m.W, m.H), 0);  // the layout's padding bytes are 0
+    std::copy(cmask.begin(), cmask.end(), padded.begin());
+    m.upload(m.crop_mask, padded.data(), padded.size());
+  }
+  r.timestamp("crop");
+  m.warp.record_crop(r, m.raster, w, h, m.crop, a);
+  m.search.record_search(r, m.crop, queries, m.nnf);
+  m.search.record_blend(r, m.crop, queries, m.nnf, m.blended);
+  const vk::Buffer* detailed = &m.blended;
+  if (opt.seamless) {
+    VkPoissonStats ps;
+    m.poisson.solve_device(r, m.crop, m.blended, m.W, m.H, omega, m.detailed, VkPoissonOptions{}, &ps);
+    detailed = &m.detailed;
+    res.detail.poisson_iterations = ps.cycles;
+    res.detail.poisson_error_estimate = ps.error_estimate;
+    res.detail.poisson_unknowns = ps.unknowns;
+    if (!ps.converged) {
+      r.submit();  // nothing may stay recorded for the next frame
+      throw std::runtime_error("Poisson solve did not converge (error estimate " + std::to_string(ps.error_estimate) +
+                               " levels after " + std::to_string(ps.cycles) + " V-cycles)");
+    }
+  }
+  r.timestamp("paste");
+  m.warp.record_paste(r, m.raster, w, h, *detailed, m.crop_mask, m.out, m.alpha, a);
+  r.timestamp("download");
+  res.frame = Rgba8Image(w, h);
+  res.alpha.resize(size_t(w) * size_t(h));
+  r.download(m.out, res.frame.px.data(), res.frame.px.size());
+  r.download(m.alpha, res.alpha.data(), res.alpha.size());
+  r.submit();
+
+  res.submits = r.submits() - submits0;
+  res.downloads = r.downloads() - downloads0;
+  DetailStats& d = res.detail;
+  d.search_gpu_ms = r.history_ms("search") + r.history_ms("reduce");
+  d.blend_gpu_ms = r.history_ms("blend");
+  d.poisson_gpu_ms = r.history_ms("poisson");
+  d.gpu_ms = d.search_gpu_ms + d.blend_gpu_ms + d.poisson_gpu_ms;
+  res.crop_gpu_ms = r.history_ms("crop");
+  res.paste_gpu_ms = r.history_ms("paste");
+  for (const auto& s : r.history()) res.gpu_ms += s.ms;
+  return res;
+}
+
+}  // namespace im::pipeline

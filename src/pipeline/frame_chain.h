@@ -1,0 +1,86 @@
+// One frame's mouth through the whole Detailization chain on the device:
+// crop into the mouth database's frame -> patch search -> overlap blend ->
+// Poisson seamless transition -> paste back, with one read-back of the
+// finished frame (the issue: "not through PNG files or host copies between
+// stages"). The same bytes as the host chain that `innermouth render` runs
+// (MouthWarp::crop, Detailer(Backend::Vulkan)::run, MouthWarp::paste):
+// composite::paste_ref(raster, detailed, crop_mask_ref(mask), a) with
+// detailed = Detailer::run(crop_ref(raster), crop_mask_ref(mask), opt).
+//
+// How no stage needs data back before the next:
+// - the database-frame mask is computed on the host (composite::
+//   crop_mask_ref, the same bytes as the GPU's record_crop_mask), and from
+//   it the query patches (searched_patches), `covered` (which pixels a
+//   searched patch covers: the query positions alone decide it, not the
+//   NNF; shaders/blend.comp's wsum > 0) and Omega (seamless_region), so the
+//   Poisson's hierarchy and stencils are built on the host before anything
+//   runs;
+// - recorded without host round trips: the raster's colour and the crop
+//   mask are uploaded, then VkMouthWarp::record_crop -> VkPatchSearch::
+//   record_search (the query read from the crop's device buffer) ->
+//   record_blend (the NNF stays on the device) -> VkPoisson::solve_device
+//   (its start computed on the device; it submits once per batch of
+//   V-cycles and reads back only the few-hundred-byte convergence slots) ->
+//   VkMouthWarp::record_paste -> download of frame and alpha.
+// A frame whose crop mask has no pixel > 127 (nothing to detail: paste_ref
+// is then the raster with alpha 0) is answered on the host, with no device
+// work.
+//
+// Per frame, seamless: submits = Poisson batches + 1 (usually 2), downloads =
+// batches + 2 (the slots of each batch, frame, alpha); without seamless one
+// submit and 2 downloads. Not thread-safe (one queue, kept buffers).
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "composite/mouth_align.h"
+#include "core/image.h"
+#include "detail/detail.h"
+#include "mouthdb/mouth_db.h"
+
+namespace im::vk {
+class Context;
+}
+
+namespace im::pipeline {
+
+class FrameChain {
+ public:
+  // Uploads the database once (the MouthDb may be destroyed after) and
+  // creates the kernels.
+  FrameChain(vk::Context& ctx, const MouthDb& db);
+  ~FrameChain();
+  FrameChain(const FrameChain&) = delete;
+  FrameChain& operator=(const FrameChain&) = delete;
+
+  struct Result {
+    Rgba8Image frame;            // exactly composite::paste_ref's frame ...
+    std::vector<uint8_t> alpha;  // ... and alpha (width * height bytes)
+    // As Detailer::run fills it, except the wall times search_ms, blend_ms,
+    // poisson_ms (0: the stages share submits) and search_gpu_ms, which also
+    // holds the reduction (as VkSearchTiming::gpu_ms does).
+    DetailStats detail;
+    // GPU time from timestamps: the crop, the paste, and everything
+    // (crop + search + blend + Poisson + paste + the final download copy).
+    double crop_gpu_ms = 0, paste_gpu_ms = 0, gpu_ms = 0;
+    int submits = 0, downloads = 0;  // queue submits and device -> host copies this frame took
+  };
+
+  // `raster`: the frame's colour (RGBA8, full size); `mask`: its inner-mouth
+  // mask (width * height bytes, > 127 inside); `a`: the alignment (its
+  // database size must be the database's: std::invalid_argument). InputError
+  // on the crop/paste references' size errors; std::runtime_error when the
+  // Poisson solve does not converge (as Detailer::run).
+  Result run(const Rgba8Image& raster, const std::vector<uint8_t>& mask, const composite::MouthAlign& a,
+             const DetailOptions& opt);
+
+  int width() const;   // the database's image size
+  int height() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace im::pipeline
