@@ -44,4 +44,11 @@ void bench_db_load(const Options& opt, nlohmann::json& results, const std::strin
 // Issue 5: the inner-mouth raster pass on the synthetic speaker, every frame.
 void bench_raster(const Options& opt, nlohmann::json& results, int width, int height);
 
+// The frame chain crop -> search -> blend -> Poisson -> paste: the
+// device-resident pipeline::FrameChain against the host chain render runs,
+// on rendered frames, with the synthetic 40-image database and noise
+// databases of the sizes in `noise_dbs`.
+void bench_frame_chain(const Options& opt, nlohmann::json& results, int width, int height,
+                       const std::vector<int>& noise_dbs);
+
 }  // namespace im::bench

@@ -45,6 +45,14 @@ int main(int argc, char** argv) {
   int ra_w = 1280, ra_h = 720;
   ra->add_option("--width", ra_w, "Frame width")->capture_default_str()->check(CLI::Range(16, 8192));
   ra->add_option("--height", ra_h, "Frame height")->capture_default_str()->check(CLI::Range(16, 8192));
+  auto* fc = app.add_subcommand("frame-chain", "Crop -> search -> blend -> Poisson -> paste of rendered frames: the "
+                                              "device-resident FrameChain vs the host chain render runs");
+  common(fc);
+  int fc_w = 1280, fc_h = 720;
+  std::vector<int> fc_noise = {500};
+  fc->add_option("--width", fc_w, "Frame width")->capture_default_str()->check(CLI::Range(16, 8192));
+  fc->add_option("--height", fc_h, "Frame height")->capture_default_str()->check(CLI::Range(16, 8192));
+  fc->add_option("--noise-db", fc_noise, "Also noise databases of these sizes (241x201)")->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -73,6 +81,7 @@ int main(int argc, char** argv) {
     if (*pl) bench::bench_plan(opt, doc["results"]);
     if (*dl) bench::bench_db_load(opt, doc["results"], dl_pack, dl_dir);
     if (*ra) bench::bench_raster(opt, doc["results"], ra_w, ra_h);
+    if (*fc) bench::bench_frame_chain(opt, doc["results"], fc_w, fc_h, fc_noise);
     if (!json_path.empty()) write_text_atomic(json_path, doc.dump(2) + "\n");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "innermouth-bench: %s\n", e.what());
