@@ -212,8 +212,8 @@ struct VkPatchSearch::Impl {
   // reduction into `result` (ivec4 per position: image, src_col, src_row, cost).
   void record_search(vk::Recorder& rec, const vk::BufferView& qview, size_t n_uq, size_t n_runs,
                      const vk::Buffer& runs_b, const vk::Buffer& qpos_b, const vk::Buffer& partial,
-                     const vk::Buffer& result) const {
-    rec.fill(partial, 0xffffffffu, 0, n_uq * size_t(slots_total) * 8);
+                     const vk::Buffer& result, bool host_fill = false) const {
+    set(rec, partial, 0xffffffffu, n_uq * size_t(slots_total) * 8, host_fill);
     rec.timestamp("search");
     for (const Chunk& ch : chunks) {
       SearchPC pc{};
@@ -237,8 +237,8 @@ struct VkPatchSearch::Impl {
   // into `in_b` -> `out_b`, `cov_b`.
   void record_blend(vk::Recorder& rec, size_t n, const vk::Buffer& in_b, const vk::Buffer& cell_b,
                     const vk::Buffer& sel_b, const vk::Buffer& patches_b, const vk::Buffer& out_b,
-                    const vk::Buffer& cov_b) const {
-    rec.fill(patches_b, 0, 0, std::max<size_t>(n, 1) * 36 * 4);
+                    const vk::Buffer& cov_b, bool host_fill = false) const {
+    set(rec, patches_b, 0u, std::max<size_t>(n, 1) * 36 * 4, host_fill);
     rec.timestamp("blend");
     if (n > 0) {
       uint32_t gx = uint32_t(std::min<size_t>(n, 65535)), gy = uint32_t((n + 65534) / 65535);
@@ -255,6 +255,23 @@ struct VkPatchSearch::Impl {
                  {vk::Binding::buffer_of(in_b), vk::Binding::buffer_of(cell_b), vk::Binding::buffer_of(patches_b),
                   vk::Binding::buffer_of(out_b), vk::Binding::buffer_of(cov_b)},
                  &bpc, sizeof bpc, uint32_t((W + 7) / 8), uint32_t((H + 7) / 8));
+  }
+
+  // `bytes` of `b` set to the word `v`: with host_fill and a host-visible
+  // buffer written now (the record_* scratch: nothing recorded before uses
+  // it, and a fill on lavapipe waits for every dispatch before it), else a fill.
+  static void set(vk::Recorder& rec, const vk::Buffer& b, uint32_t v, size_t bytes, bool host_fill) {
+    if (host_fill && b.mapped())
+      std::fill_n(static_cast<uint32_t*>(b.mapped()), bytes / 4, v);
+    else
+      rec.fill(b, v, 0, bytes);
+  }
+  // Into the record_* scratch `b` now when host-visible, else staged.
+  static void put(vk::Recorder& rec, const vk::Buffer& b, const void* src, size_t bytes) {
+    if (b.mapped())
+      std::memcpy(b.mapped(), src, bytes);
+    else
+      rec.upload(b, src, bytes);
   }
 
   // Scratch of the record_* entry points, kept and grown between frames.
@@ -420,9 +437,9 @@ void VkPatchSearch::record_search(vk::Recorder& rec, const vk::Buffer& frame, co
   m.fit(s.runs, runs.size() * sizeof(RunGpu));
   m.fit(s.qpos, qpos.size() * 4);
   m.fit(s.partial, queries.size() * size_t(m.slots_total) * 8);
-  rec.upload(s.runs, runs.data(), runs.size() * sizeof(RunGpu));
-  rec.upload(s.qpos, qpos.data(), qpos.size() * 4);
-  m.record_search(rec, s.frame_view, queries.size(), runs.size(), s.runs, s.qpos, s.partial, nnf);
+  Impl::put(rec, s.runs, runs.data(), runs.size() * sizeof(RunGpu));
+  Impl::put(rec, s.qpos, qpos.data(), qpos.size() * 4);
+  m.record_search(rec, s.frame_view, queries.size(), runs.size(), s.runs, s.qpos, s.partial, nnf, true);
 }
 
 void VkPatchSearch::record_blend(vk::Recorder& rec, const vk::Buffer& frame, const std::vector<PatchPos>& queries,
@@ -440,8 +457,8 @@ void VkPatchSearch::record_blend(vk::Recorder& rec, const vk::Buffer& frame, con
   m.fit(s.cell, cell.size() * 4);
   m.fit(s.patches, std::max<size_t>(queries.size(), 1) * 36 * 4);
   m.fit(s.cov, px * 4);
-  rec.upload(s.cell, cell.data(), cell.size() * 4);
-  m.record_blend(rec, queries.size(), frame, s.cell, nnf, s.patches, out, s.cov);
+  Impl::put(rec, s.cell, cell.data(), cell.size() * 4);
+  m.record_blend(rec, queries.size(), frame, s.cell, nnf, s.patches, out, s.cov, true);
 }
 
 }  // namespace im

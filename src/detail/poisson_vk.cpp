@@ -710,7 +710,7 @@ void VkPoisson::Impl::iterate(vk::Recorder& r, const Plan& pl, const VkPoissonOp
       r.download(slots.buf, rs.data(), size_t(2 * M) * 4);
       r.download(cur->buf, h->data(), pl.n0() * 16);
     } else {
-      r.download(slots.buf, rs.data(), slot_bytes);
+      r.read_back(slots.buf, rs.data(), slot_bytes);
     }
     r.submit();
     for (const auto& sg : r.stages()) {
@@ -838,8 +838,14 @@ void VkPoisson::Impl::run_device(vk::Recorder& r, const vk::Buffer& frame, const
   std::copy(pl.L0.unk.begin(), pl.L0.unk.end(), ob.begin());
   omega_box.ensure(ctx, ob.size(), S);
   upload(r, omega_box, ob.data(), ob.size());
-  r.fill(work.buf, 0u, 0, pl.work_cells * 16);
-  r.fill(slots.buf, 0u, 0, size_t(slot_words) * 4);
+  // Zeros: written now when host-visible (nothing recorded before uses these
+  // buffers; a fill on lavapipe waits for the dispatches before it).
+  for (auto [b, bytes] : {std::pair<DevBuf*, size_t>{&work, pl.work_cells * 16}, {&slots, size_t(slot_words) * 4}}) {
+    if (b->buf.mapped())
+      std::memset(b->buf.mapped(), 0, bytes);
+    else
+      r.fill(b->buf, 0u, 0, bytes);
+  }
   stats.setup_ms = ms_since(t_setup);
 
   pc.bx = pl.bx;

@@ -126,8 +126,8 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
   r.timestamp("download");
   res.frame = Rgba8Image(w, h);
   res.alpha.resize(size_t(w) * size_t(h));
-  r.download(m.out, res.frame.px.data(), res.frame.px.size());
-  r.download(m.alpha, res.alpha.data(), res.alpha.size());
+  r.read_back(m.out, res.frame.px.data(), res.frame.px.size());
+  r.read_back(m.alpha, res.alpha.data(), res.alpha.size());
   r.submit();
 
   res.submits = r.submits() - submits0;

@@ -61,6 +61,23 @@ void Recorder::download(const Buffer& src, void* dst, size_t bytes, size_t src_o
   ++downloads_done_;
 }
 
+void Recorder::read_back(const Buffer& src, void* dst, size_t bytes, size_t src_offset) {
+  if (!src.mapped()) {
+    download(src, dst, bytes, src_offset);
+    return;
+  }
+  if (bytes == 0) return;
+  if (src_offset > src.size() || bytes > src.size() - src_offset)
+    throw VulkanError("Vulkan: Recorder::read_back past the end of the buffer");
+  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+  vkCmdPipelineBarrier(cmd(), VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                       VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+  reads_.push_back({static_cast<const uint8_t*>(src.mapped()) + src_offset, dst, bytes});
+  ++downloads_done_;
+}
+
 void Recorder::dispatch(const Kernel& k, const std::vector<Binding>& bindings, const void* push, size_t push_bytes,
                         uint32_t gx, uint32_t gy, uint32_t gz) {
   if (bindings.size() != k.bindings().size())
@@ -117,6 +134,8 @@ void Recorder::submit() {
   ++submits_;
   for (const PendingDownload& d : downloads_) std::memcpy(d.dst, staging_[d.staging].mapped(), d.bytes);
   downloads_.clear();
+  for (const PendingRead& r : reads_) std::memcpy(r.dst, r.src, r.bytes);
+  reads_.clear();
   stages_.clear();
   if (n_ts > 0) {
     const std::vector<double> ms = cc_.timestamps_ms(n_ts + 1);

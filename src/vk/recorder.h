@@ -48,6 +48,14 @@ class Recorder {
                 uint32_t gx, uint32_t gy = 1, uint32_t gz = 1);
   // `dst` is written when submit() returns.
   void download(const Buffer& src, void* dst, size_t bytes, size_t src_offset = 0);
+  // Like download(), but `dst` gets what `src` holds at the END of the
+  // submit (so nothing recorded after may write those bytes): when `src` is
+  // host-visible (unified memory, lavapipe) they are read straight from its
+  // mapping after the wait, with no staging buffer and no copy command (a
+  // fresh staging buffer and the copy cost about 15 ms for 4 MB on the
+  // 2-core lavapipe machine); otherwise it is download(). Counted as a
+  // download either way.
+  void read_back(const Buffer& src, void* dst, size_t bytes, size_t src_offset = 0);
   // Marks a point in GPU time; stage i is the time between mark i and mark
   // i+1 (the last stage ends at submit).
   void timestamp(const std::string& label);
@@ -96,6 +104,12 @@ class Recorder {
     size_t bytes;
   };
   std::vector<PendingDownload> downloads_;
+  struct PendingRead {
+    const void* src;
+    void* dst;
+    size_t bytes;
+  };
+  std::vector<PendingRead> reads_;  // read_back from host-visible buffers
   std::vector<std::string> labels_;
   std::vector<Stage> stages_;
   std::vector<Stage> history_;
