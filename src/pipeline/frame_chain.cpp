@@ -97,38 +97,46 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
   vk::Recorder& r = m.rec;
   r.clear_history();
   const int submits0 = r.submits(), downloads0 = r.downloads();
-  m.upload(m.raster, raster.px.data(), raster.px.size());
-  {
-    std::vector<uint8_t> padded(Warp::mask_bytes(m.W, m.H), 0);  // the layout's padding bytes are 0
-    std::copy(cmask.begin(), cmask.end(), padded.begin());
-    m.upload(m.crop_mask, padded.data(), padded.size());
-  }
-  r.timestamp("crop");
-  m.warp.record_crop(r, m.raster, w, h, m.crop, a);
-  m.search.record_search(r, m.crop, queries, m.nnf);
-  m.search.record_blend(r, m.crop, queries, m.nnf, m.blended);
-  const vk::Buffer* detailed = &m.blended;
-  if (opt.seamless) {
-    VkPoissonStats ps;
-    m.poisson.solve_device(r, m.crop, m.blended, m.W, m.H, omega, m.detailed, VkPoissonOptions{}, &ps);
-    detailed = &m.detailed;
-    res.detail.poisson_iterations = ps.cycles;
-    res.detail.poisson_error_estimate = ps.error_estimate;
-    res.detail.poisson_unknowns = ps.unknowns;
-    if (!ps.converged) {
-      r.submit();  // nothing may stay recorded for the next frame
-      throw std::runtime_error("Poisson solve did not converge (error estimate " + std::to_string(ps.error_estimate) +
-                               " levels after " + std::to_string(ps.cycles) + " V-cycles)");
+  try {
+    m.upload(m.raster, raster.px.data(), raster.px.size());
+    {
+      std::vector<uint8_t> padded(Warp::mask_bytes(m.W, m.H), 0);  // the layout's padding bytes are 0
+      std::copy(cmask.begin(), cmask.end(), padded.begin());
+      m.upload(m.crop_mask, padded.data(), padded.size());
     }
+    r.timestamp("crop");
+    m.warp.record_crop(r, m.raster, w, h, m.crop, a);
+    m.search.record_search(r, m.crop, queries, m.nnf);
+    m.search.record_blend(r, m.crop, queries, m.nnf, m.blended);
+    const vk::Buffer* detailed = &m.blended;
+    if (opt.seamless) {
+      VkPoissonStats ps;
+      m.poisson.solve_device(r, m.crop, m.blended, m.W, m.H, omega, m.detailed, VkPoissonOptions{}, &ps);
+      detailed = &m.detailed;
+      res.detail.poisson_iterations = ps.cycles;
+      res.detail.poisson_error_estimate = ps.error_estimate;
+      res.detail.poisson_unknowns = ps.unknowns;
+      if (!ps.converged)
+        throw std::runtime_error("Poisson solve did not converge (error estimate " + std::to_string(ps.error_estimate) +
+                                 " levels after " + std::to_string(ps.cycles) + " V-cycles)");
+    }
+    r.timestamp("paste");
+    m.warp.record_paste(r, m.raster, w, h, *detailed, m.crop_mask, m.out, m.alpha, a);
+    r.timestamp("download");
+    res.frame = Rgba8Image(w, h);
+    res.alpha.resize(size_t(w) * size_t(h));
+    r.read_back(m.out, res.frame.px.data(), res.frame.px.size());
+    r.read_back(m.alpha, res.alpha.data(), res.alpha.size());
+    r.submit();
+  } catch (...) {
+    // Nothing recorded may stay for the next frame (it may name buffers that
+    // fit() replaces): submit what there is, then report the first error.
+    try {
+      r.submit();
+    } catch (...) {
+    }
+    throw;
   }
-  r.timestamp("paste");
-  m.warp.record_paste(r, m.raster, w, h, *detailed, m.crop_mask, m.out, m.alpha, a);
-  r.timestamp("download");
-  res.frame = Rgba8Image(w, h);
-  res.alpha.resize(size_t(w) * size_t(h));
-  r.read_back(m.out, res.frame.px.data(), res.frame.px.size());
-  r.read_back(m.alpha, res.alpha.data(), res.alpha.size());
-  r.submit();
 
   res.submits = r.submits() - submits0;
   res.downloads = r.downloads() - downloads0;

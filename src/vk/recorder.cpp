@@ -130,7 +130,18 @@ void Recorder::submit() {
   cmd();
   const uint32_t n_ts = uint32_t(labels_.size());
   if (n_ts > 0) cc_.write_timestamp(VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, n_ts);
-  cc_.submit_and_wait();
+  try {
+    cc_.submit_and_wait();
+  } catch (...) {
+    // Nothing of this recording may reach the next submit (its host
+    // pointers may be gone by then).
+    downloads_.clear();
+    reads_.clear();
+    labels_.clear();
+    sets_.reset();
+    staging_.clear();
+    throw;
+  }
   ++submits_;
   for (const PendingDownload& d : downloads_) std::memcpy(d.dst, staging_[d.staging].mapped(), d.bytes);
   downloads_.clear();
