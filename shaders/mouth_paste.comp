@@ -1,13 +1,15 @@
 #version 450
 // The paste back into the frame (composite/mouth_warp.h paste_ref, bit for
-// bit), over the whole frame: invocation i does frame pixels 4i .. 4i + 3
-// (row-major, items = ceil(dst_w * dst_h / 4)) and writes their 4 output
+// bit), over a region of the frame (reg_x, reg_y, reg_w x reg_h; the whole
+// frame by default): invocation i does region pixels 4i .. 4i + 3
+// (row-major, items = ceil(reg_w * reg_h / 4)) and writes their 4 output
 // pixels and the alpha word holding their 4 alpha bytes (the bytes past the
-// end of the frame in the last word are written 0).
+// end of the region in the last word are written 0).
 // Bindings: 0 the raster (packed RGBA8, one uint a pixel, dst_w x dst_h);
 // 1 the database image (packed RGBA8, src_w x src_h); 2 the database mask
-// (one byte a pixel, 4 to a uint); 3 the output frame (packed RGBA8); 4 the
-// output alpha (one byte a pixel, 4 to a uint). pc.m*: to_db.
+// (one byte a pixel, 4 to a uint); 3 the output frame (packed RGBA8, the
+// region: reg_w x reg_h); 4 the output alpha (one byte a pixel, 4 to a uint,
+// the region). pc.m*: to_db.
 #extension GL_GOOGLE_include_directive : require
 #include "mouth_warp_config.h"
 layout(local_size_x = MW_LOCAL) in;
@@ -35,16 +37,17 @@ uint colour_at(int x, int y) {
 void main() {
   uint i = mw_invocation();
   if (i >= uint(pc.items)) return;
-  uint n_px = uint(pc.dst_w) * uint(pc.dst_h);
+  uint n_px = uint(pc.reg_w) * uint(pc.reg_h);
   uint alphas = 0u;
   for (uint k = 0u; k < 4u; ++k) {
     uint n = i * 4u + k;
     if (n >= n_px) break;
-    int y = int(n / uint(pc.dst_w)), x = int(n) - y * pc.dst_w;
+    int ry = int(n / uint(pc.reg_w)), rx = int(n) - ry * pc.reg_w;
+    int x = pc.reg_x + rx, y = pc.reg_y + ry;
     MwTaps t = mw_taps(mw_map_centre(x, y), pc.src_w, pc.src_h);
     uint alpha = (t.w00 * mask_at(t.i0, t.j0) + t.w10 * mask_at(t.i0 + 1, t.j0) + t.w01 * mask_at(t.i0, t.j0 + 1) +
                   t.w11 * mask_at(t.i0 + 1, t.j0 + 1) + 32768u) >> 16;
-    uint r = raster[n];
+    uint r = raster[y * pc.dst_w + x];
     if (alpha != 0u) {
       uvec4 c = mw_unpack(mw_bilinear(t, colour_at(t.i0, t.j0), colour_at(t.i0 + 1, t.j0), colour_at(t.i0, t.j0 + 1),
                                       colour_at(t.i0 + 1, t.j0 + 1)));

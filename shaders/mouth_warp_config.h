@@ -9,13 +9,16 @@
 // so more than maxComputeWorkGroupCount[0] groups spill into y.
 #define MW_LOCAL 64
 
-// Push constants (12 x 4 bytes). m00..m21: the matrix that maps an output
+// Push constants (16 x 4 bytes). m00..m21: the matrix that maps an output
 // pixel centre to the source (crop: to_frame; paste: to_db), glm column-major
 // m[col][row]: p.x = (m00 * x + m10 * y) + m20, p.y = (m01 * x + m11 * y) + m21.
 // src_*: the size of the image sampled; dst_*: the size of the output;
 // items: invocations that do work (pixels, or mask words of 4 bytes).
+// reg_*: the paste's region of the output frame (x, y, width, height; the
+// whole frame: 0, 0, dst_w, dst_h); the crop ignores them.
 #define MW_PC_FIELDS \
   float m00; float m01; float m10; float m11; float m20; float m21; \
-  int src_w; int src_h; int dst_w; int dst_h; int items; int pad0;
+  int src_w; int src_h; int dst_w; int dst_h; int items; int reg_x; \
+  int reg_y; int reg_w; int reg_h; int pad0;
 
 #endif

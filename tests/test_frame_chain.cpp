@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -19,6 +20,7 @@
 
 #include "composite/mouth_align.h"
 #include "composite/mouth_warp.h"
+#include "composite/mouth_warp_vk.h"
 #include "detail/blend.h"
 #include "detail/detail.h"
 #include "detail/patch_search_vk.h"
@@ -389,4 +391,93 @@ TEST_F(FrameChainParts, PoissonSolveDeviceMatchesSolve) {
       EXPECT_GT(gs.gpu_ms, 0.0);
     }
   }
+}
+
+TEST_F(FrameChainParts, PasteFootprintHoldsEveryChangedPixel) {
+  struct Case {
+    int fw, fh, dw, dh;
+    float cx, cy, scale, roll;
+  };
+  const Case cases[] = {
+      {1280, 720, 241, 201, 640.3f, 410.7f, 0.6f, 0.0f},   {1280, 720, 241, 201, 30.2f, 700.1f, 1.7f, -0.3f},
+      {333, 197, 97, 83, 300.4f, 20.6f, 0.45f, 0.3f},      {61, 47, 241, 201, 30.5f, 23.5f, 3.3f, 0.3f},
+      {333, 197, 241, 201, 166.25f, 98.75f, 1.0f, 0.0f},   {61, 47, 97, 83, 12.0f, 40.0f, 0.9f, -0.3f},
+      {320, 180, 97, 83, 160.0f, 90.0f, 0.25f, 1.2f},
+  };
+  uint64_t seed = 900;
+  int regions = 0;
+  const composite::VkMouthWarp warp(ctx());
+  for (const Case& c : cases) {
+    const MouthFrame fr{c.dw * 0.5f, c.dh * 0.5f, c.dw * 0.25f, ""};
+    const composite::MouthAlign a =
+        composite::align_mouth({c.cx, c.cy}, fr.half_width / c.scale, c.roll, fr, c.dw, c.dh);
+    Rgba8Image raster(c.fw, c.fh), db_image(c.dw, c.dh);
+    raster.px = im::test::random_rgba(size_t(c.fw) * c.fh, ++seed);
+    db_image.px = im::test::random_rgba(size_t(c.dw) * c.dh, ++seed);
+    std::vector<std::vector<uint8_t>> masks;
+    masks.push_back(im::test::ellipse_mask(c.dw, c.dh, c.dw * 0.5, c.dh * 0.45, c.dw * 0.3, c.dh * 0.2));
+    masks.push_back(std::vector<uint8_t>(size_t(c.dw) * c.dh, 255));  // all of it
+    for (auto [x, y] : {std::pair{0, 0}, std::pair{c.dw - 1, c.dh - 1}, std::pair{c.dw - 1, 0}}) {
+      std::vector<uint8_t> one(size_t(c.dw) * c.dh, 0);
+      one[size_t(y) * c.dw + x] = 128;  // one pixel at a corner, at the threshold
+      masks.push_back(std::move(one));
+    }
+    masks.push_back(std::vector<uint8_t>(size_t(c.dw) * c.dh, 127));  // nothing > 127
+    for (size_t k = 0; k < masks.size(); ++k) {
+      SCOPED_TRACE(std::to_string(c.fw) + "x" + std::to_string(c.fh) + " scale " + std::to_string(c.scale) +
+                   " roll " + std::to_string(c.roll) + " mask " + std::to_string(k));
+      const composite::PasteResult p = composite::paste_ref(raster, db_image, masks[k], a);
+      const composite::PixelBox b = composite::paste_footprint(masks[k], a, c.fw, c.fh);
+      size_t changed = 0, outside = 0;
+      for (int y = 0; y < c.fh; ++y)
+        for (int x = 0; x < c.fw; ++x) {
+          const size_t i = size_t(y) * c.fw + x;
+          const bool in = x >= b.x && y >= b.y && x < b.x + b.w && y < b.y + b.h;
+          if (p.alpha[i] != 0) ++changed;
+          if (!in && (p.alpha[i] != 0 || std::memcmp(&p.frame.px[i * 4], &raster.px[i * 4], 4) != 0)) ++outside;
+        }
+      EXPECT_EQ(outside, 0u) << "box " << b.x << "," << b.y << " " << b.w << "x" << b.h;
+      if (k + 1 == masks.size()) {
+        EXPECT_TRUE(b.empty());
+      }
+      if (changed > 0) {
+        ASSERT_FALSE(b.empty());
+        // The region paste on the device: paste_ref's bytes of the box.
+        using W = composite::VkMouthWarp;
+        const auto S = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+        vk::Buffer rb(ctx(), W::image_bytes(c.fw, c.fh), S), ib(ctx(), W::image_bytes(c.dw, c.dh), S),
+            mb(ctx(), W::mask_bytes(c.dw, c.dh), S), ob(ctx(), W::image_bytes(b.w, b.h), S),
+            ab(ctx(), W::mask_bytes(b.w, b.h), S);
+        vk::Recorder rec(ctx(), 0);
+        rec.upload(rb, raster.px.data(), raster.px.size());
+        rec.upload(ib, db_image.px.data(), db_image.px.size());
+        rec.upload(mb, masks[k].data(), masks[k].size());
+        warp.record_paste_region(rec, rb, c.fw, c.fh, ib, mb, ob, ab, a, b);
+        std::vector<uint8_t> px(W::image_bytes(b.w, b.h)), al(W::mask_bytes(b.w, b.h));
+        rec.download(ob, px.data(), px.size());
+        rec.download(ab, al.data(), al.size());
+        rec.submit();
+        size_t bad = 0;
+        for (int y = 0; y < b.h; ++y)
+          for (int x = 0; x < b.w; ++x) {
+            const size_t i = size_t(b.y + y) * c.fw + size_t(b.x + x), j = size_t(y) * b.w + x;
+            bad += std::memcmp(&p.frame.px[i * 4], &px[j * 4], 4) != 0 || p.alpha[i] != al[j];
+          }
+        EXPECT_EQ(bad, 0u);
+        ++regions;
+        for (size_t j = size_t(b.w) * b.h; j < al.size(); ++j) EXPECT_EQ(al[j], 0) << "padding byte " << j;
+      }
+    }
+  }
+  EXPECT_GE(regions, 15);  // of 7 alignments x 5 masks (18 when written): many corner pixels land off the frame
+  const composite::VkMouthWarp& w = warp;
+  const auto S = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  vk::Buffer in(ctx(), 1 << 16, S), out(ctx(), 1 << 16, S), alpha(ctx(), 1 << 16, S);
+  vk::Recorder rec(ctx(), 0);
+  const composite::MouthAlign a = composite::align_mouth({30, 20}, 10, 0, MouthFrame{}, 97, 83);
+  for (composite::PixelBox bad : {composite::PixelBox{60, 0, 2, 1}, composite::PixelBox{0, 0, 0, 1},
+                                  composite::PixelBox{-1, 0, 2, 2}, composite::PixelBox{0, 46, 2, 2}})
+    EXPECT_THROW(w.record_paste_region(rec, in, 61, 47, in, in, out, alpha, a, bad), std::invalid_argument);
+  EXPECT_NO_THROW(w.record_paste_region(rec, in, 61, 47, in, in, out, alpha, a, {60, 46, 1, 1}));
+  rec.submit();
 }

@@ -116,4 +116,45 @@ PasteResult paste_ref(const Rgba8Image& raster, const Rgba8Image& db_image, cons
   return r;
 }
 
+PixelBox paste_footprint(const std::vector<uint8_t>& db_mask, const MouthAlign& a, int width, int height) {
+  detail::check_db_size(a, "paste_footprint");
+  const int dw = a.db_width, dh = a.db_height;
+  if (db_mask.size() != size_t(dw) * size_t(dh))
+    throw InputError("paste_footprint: the database mask has " + std::to_string(db_mask.size()) +
+                     " bytes, expected the mouth database's size " + detail::size_text(dw, dh));
+  int mx0 = dw, mx1 = -1, my0 = dh, my1 = -1;
+  for (int y = 0; y < dh; ++y)
+    for (int x = 0; x < dw; ++x)
+      if (db_mask[size_t(y) * size_t(dw) + size_t(x)] > 127) {
+        mx0 = std::min(mx0, x);
+        mx1 = std::max(mx1, x);
+        my0 = std::min(my0, y);
+        my1 = std::max(my1, y);
+      }
+  if (mx1 < 0 || width <= 0 || height <= 0) return {};
+  // alpha > 0 needs a tap i0 or i0 + 1 (i0 = floor(q.x)) on [mx0, mx1] with a
+  // nonzero weight: q.x in [mx0 - 1, mx1 + 1), so the pixel centre maps (to_db)
+  // into [mx0 - 0.5, mx1 + 1.5) (and the same in y).
+  const double cx[2] = {mx0 - 0.5, mx1 + 1.5}, cy[2] = {my0 - 0.5, my1 + 1.5};
+  double fx0 = 1e300, fx1 = -1e300, fy0 = 1e300, fy1 = -1e300;
+  for (double u : cx)
+    for (double v : cy) {
+      const glm::mat3& m = a.to_frame;
+      const double px = double(m[0][0]) * u + double(m[1][0]) * v + double(m[2][0]);
+      const double py = double(m[0][1]) * u + double(m[1][1]) * v + double(m[2][1]);
+      fx0 = std::min(fx0, px);
+      fx1 = std::max(fx1, px);
+      fy0 = std::min(fy0, py);
+      fy1 = std::max(fy1, py);
+    }
+  if (!(std::isfinite(fx0) && std::isfinite(fx1) && std::isfinite(fy0) && std::isfinite(fy1)))
+    return {0, 0, width, height};  // no useful bound: the whole frame
+  // Pixel x has its centre at x + 0.5.
+  constexpr double kMargin = 2;
+  const double x0 = std::max(0.0, std::floor(fx0 - 0.5 - kMargin)), x1 = std::min(double(width - 1), std::ceil(fx1 - 0.5 + kMargin));
+  const double y0 = std::max(0.0, std::floor(fy0 - 0.5 - kMargin)), y1 = std::min(double(height - 1), std::ceil(fy1 - 0.5 + kMargin));
+  if (x1 < x0 || y1 < y0) return {};
+  return {int(x0), int(y0), int(x1 - x0) + 1, int(y1 - y0) + 1};
+}
+
 }  // namespace im::composite

@@ -109,4 +109,21 @@ struct PasteResult {
 PasteResult paste_ref(const Rgba8Image& raster, const Rgba8Image& db_image, const std::vector<uint8_t>& db_mask,
                       const MouthAlign& a);
 
+// A rectangle of frame pixels: x0 <= x < x0 + w, y0 <= y < y0 + h.
+struct PixelBox {
+  int x = 0, y = 0, w = 0, h = 0;
+  bool empty() const { return w <= 0 || h <= 0; }
+};
+
+// A box of the width x height frame outside which paste_ref with this
+// `db_mask` (a.db_width * a.db_height bytes) gives alpha 0 and the raster's
+// bytes, for any raster and database image: the pixels whose q (see
+// paste_ref) has a filter tap on the bounding box of the masked database
+// pixels, i.e. q in [mx0 - 1, mx1 + 1) x [my0 - 1, my1 + 1), found by mapping
+// that rectangle's corners back with to_frame, with a margin of 2 frame
+// pixels for the float rounding of q and of to_frame against to_db; clipped
+// to the frame. Empty when no mask byte is > 127 (or the box misses the
+// frame). Throws InputError when db_mask is not the database's size.
+PixelBox paste_footprint(const std::vector<uint8_t>& db_mask, const MouthAlign& a, int width, int height);
+
 }  // namespace im::composite

@@ -19,7 +19,7 @@ namespace {
 struct PC {
   MW_PC_FIELDS
 };
-static_assert(sizeof(PC) == 48);
+static_assert(sizeof(PC) == 64);
 
 PC make_pc(const glm::mat3& m, int src_w, int src_h, int dst_w, int dst_h, size_t items) {
   PC pc{};
@@ -34,6 +34,8 @@ PC make_pc(const glm::mat3& m, int src_w, int src_h, int dst_w, int dst_h, size_
   pc.dst_w = dst_w;
   pc.dst_h = dst_h;
   pc.items = int(items);
+  pc.reg_w = dst_w;  // the paste's region: the whole output
+  pc.reg_h = dst_h;
   return pc;
 }
 
@@ -124,13 +126,27 @@ void VkMouthWarp::record_paste(vk::Recorder& rec, const vk::Buffer& raster, int 
                                const vk::Buffer& db_mask, const vk::Buffer& out_frame, const vk::Buffer& out_alpha,
                                const MouthAlign& a) const {
   check_size(w, h, false, "record_paste", "frame");
+  record_paste_region(rec, raster, w, h, db_image, db_mask, out_frame, out_alpha, a, {0, 0, w, h});
+}
+
+void VkMouthWarp::record_paste_region(vk::Recorder& rec, const vk::Buffer& raster, int w, int h,
+                                      const vk::Buffer& db_image, const vk::Buffer& db_mask,
+                                      const vk::Buffer& out_frame, const vk::Buffer& out_alpha, const MouthAlign& a,
+                                      const PixelBox& region) const {
+  check_size(w, h, false, "record_paste", "frame");
   check_size(a.db_width, a.db_height, false, "record_paste", "database");
-  const size_t img = image_bytes(w, h), alpha = mask_bytes(w, h);
+  if (region.w <= 0 || region.h <= 0 || region.x < 0 || region.y < 0 || region.x > w - region.w ||
+      region.y > h - region.h)
+    throw std::invalid_argument("VkMouthWarp::record_paste_region: the region " + detail::size_text(region.w, region.h) +
+                                " at (" + std::to_string(region.x) + "," + std::to_string(region.y) +
+                                ") is empty or leaves the " + detail::size_text(w, h) + " frame");
+  const size_t img = image_bytes(w, h);
+  const size_t out_img = image_bytes(region.w, region.h), alpha = mask_bytes(region.w, region.h);
   const size_t db_img = image_bytes(a.db_width, a.db_height), db_m = mask_bytes(a.db_width, a.db_height);
   check_buffer(raster, img, "record_paste", "raster");
   check_buffer(db_image, db_img, "record_paste", "database image");
   check_buffer(db_mask, db_m, "record_paste", "database mask");
-  check_buffer(out_frame, img, "record_paste", "output frame");
+  check_buffer(out_frame, out_img, "record_paste", "output frame");
   check_buffer(out_alpha, alpha, "record_paste", "output alpha");
   for (const vk::Buffer* o : {&out_frame, &out_alpha})
     for (const vk::Buffer* in : {&raster, &db_image, &db_mask})
@@ -140,10 +156,15 @@ void VkMouthWarp::record_paste(vk::Recorder& rec, const vk::Buffer& raster, int 
     throw std::invalid_argument("VkMouthWarp::record_paste: the output frame and alpha share a buffer");
   impl_->check_range(std::max(img, db_img), "record_paste");
   const size_t items = alpha / 4;
+  PC pc = make_pc(a.to_db, a.db_width, a.db_height, w, h, items);
+  pc.reg_x = region.x;
+  pc.reg_y = region.y;
+  pc.reg_w = region.w;
+  pc.reg_h = region.h;
   impl_->dispatch(rec, impl_->paste_k,
-                  {bind(raster, img), bind(db_image, db_img), bind(db_mask, db_m), bind(out_frame, img),
+                  {bind(raster, img), bind(db_image, db_img), bind(db_mask, db_m), bind(out_frame, out_img),
                    bind(out_alpha, alpha)},
-                  make_pc(a.to_db, a.db_width, a.db_height, w, h, items), items);
+                  pc, items);
 }
 
 Rgba8Image VkMouthWarp::crop(const Rgba8Image& frame, const MouthAlign& a) const {

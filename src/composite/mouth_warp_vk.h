@@ -17,6 +17,7 @@
 // byte is written; pixels with alpha 0 are copies of the raster): about
 // 12 ms of GPU time for 1280 x 720 on the 2-core lavapipe (timestamps,
 // warm, more when the machine is loaded); the crop of 241 x 201 about 1 ms.
+// record_paste_region runs it over a region only (paste_footprint's).
 //
 // The record_* functions only record into the caller's Recorder (nothing is
 // submitted), so a pipeline can chain raster -> crop -> search -> paste on
@@ -71,6 +72,15 @@ class VkMouthWarp {
   void record_paste(vk::Recorder& rec, const vk::Buffer& raster, int w, int h, const vk::Buffer& db_image,
                     const vk::Buffer& db_mask, const vk::Buffer& out_frame, const vk::Buffer& out_alpha,
                     const MouthAlign& a) const;
+  // record_paste over `region` of the frame only (inside it): `out_frame`
+  // (image) and `out_alpha` (mask) are region.w x region.h and hold
+  // paste_ref's bytes of those pixels. With region = paste_footprint(...)
+  // the rest of the frame is the raster with alpha 0, so a caller can skip
+  // computing and reading back the whole frame. std::invalid_argument for an
+  // empty region or one that leaves the frame.
+  void record_paste_region(vk::Recorder& rec, const vk::Buffer& raster, int w, int h, const vk::Buffer& db_image,
+                           const vk::Buffer& db_mask, const vk::Buffer& out_frame, const vk::Buffer& out_alpha,
+                           const MouthAlign& a, const PixelBox& region) const;
 
   // Host conveniences: the references' results, computed on the device.
   Rgba8Image crop(const Rgba8Image& frame, const MouthAlign& a) const;
