@@ -66,8 +66,11 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
   Result res;
   // On the host, from the mask alone: the crop mask, the queries, covered, Omega.
   const std::vector<uint8_t> cmask = composite::crop_mask_ref(mask, w, h, a);
-  if (std::none_of(cmask.begin(), cmask.end(), [](uint8_t v) { return v > kMaskThreshold; })) {
-    // paste_ref under an all-zero mask: alpha 0 everywhere, the raster's bytes.
+  // Where the paste can change the frame: elsewhere paste_ref gives the
+  // raster's bytes with alpha 0. Empty when the crop mask has no pixel > 127
+  // (nothing to detail), and then so is the answer, with no device work.
+  const composite::PixelBox box = composite::paste_footprint(cmask, a, w, h);
+  if (box.empty()) {
     res.frame = raster;
     res.alpha.assign(size_t(w) * size_t(h), 0);
     return res;
@@ -91,12 +94,13 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
   m.fit(m.nnf, std::max<size_t>(queries.size(), 1) * 16);
   m.fit(m.blended, Warp::image_bytes(m.W, m.H));
   m.fit(m.detailed, Warp::image_bytes(m.W, m.H));
-  m.fit(m.out, Warp::image_bytes(w, h));
-  m.fit(m.alpha, Warp::mask_bytes(w, h));
+  m.fit(m.out, Warp::image_bytes(box.w, box.h));
+  m.fit(m.alpha, Warp::mask_bytes(box.w, box.h));
 
   vk::Recorder& r = m.rec;
   r.clear_history();
   const int submits0 = r.submits(), downloads0 = r.downloads();
+  std::vector<uint8_t> box_px, box_alpha;  // the paste's region, read back
   try {
     m.upload(m.raster, raster.px.data(), raster.px.size());
     {
@@ -121,12 +125,12 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
                                  " levels after " + std::to_string(ps.cycles) + " V-cycles)");
     }
     r.timestamp("paste");
-    m.warp.record_paste(r, m.raster, w, h, *detailed, m.crop_mask, m.out, m.alpha, a);
+    m.warp.record_paste_region(r, m.raster, w, h, *detailed, m.crop_mask, m.out, m.alpha, a, box);
     r.timestamp("download");
-    res.frame = Rgba8Image(w, h);
-    res.alpha.resize(size_t(w) * size_t(h));
-    r.read_back(m.out, res.frame.px.data(), res.frame.px.size());
-    r.read_back(m.alpha, res.alpha.data(), res.alpha.size());
+    box_px.resize(size_t(box.w) * size_t(box.h) * 4);
+    box_alpha.resize(size_t(box.w) * size_t(box.h));
+    r.read_back(m.out, box_px.data(), box_px.size());
+    r.read_back(m.alpha, box_alpha.data(), box_alpha.size());
     r.submit();
   } catch (...) {
     // Nothing recorded may stay for the next frame (it may name buffers that
@@ -138,6 +142,14 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
     throw;
   }
 
+  // The frame: the raster with the region pasted in.
+  res.frame = raster;
+  res.alpha.assign(size_t(w) * size_t(h), 0);
+  for (int y = 0; y < box.h; ++y) {
+    const size_t row = size_t(box.y + y) * size_t(w) + size_t(box.x);
+    std::memcpy(res.frame.px.data() + row * 4, box_px.data() + size_t(y) * box.w * 4, size_t(box.w) * 4);
+    std::memcpy(res.alpha.data() + row, box_alpha.data() + size_t(y) * box.w, size_t(box.w));
+  }
   res.submits = r.submits() - submits0;
   res.downloads = r.downloads() - downloads0;
   DetailStats& d = res.detail;

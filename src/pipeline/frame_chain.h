@@ -21,14 +21,22 @@
 //   record_blend (the NNF stays on the device) -> VkPoisson::solve_device
 //   (its start computed on the device; it submits once per batch of
 //   V-cycles and reads back only the few-hundred-byte convergence slots) ->
-//   VkMouthWarp::record_paste -> download of frame and alpha.
+//   VkMouthWarp::record_paste_region -> one read-back of the pasted pixels
+//   and their alpha.
+// The paste runs over composite::paste_footprint's box only (outside it
+// paste_ref gives the raster's bytes with alpha 0, for any detailed image),
+// and only that box comes back; the host puts it into a copy of the raster.
 // A frame whose crop mask has no pixel > 127 (nothing to detail: paste_ref
 // is then the raster with alpha 0) is answered on the host, with no device
 // work.
 //
-// Per frame, seamless: submits = Poisson batches + 1 (usually 2), downloads =
-// batches + 2 (the slots of each batch, frame, alpha); without seamless one
-// submit and 2 downloads. Not thread-safe (one queue, kept buffers).
+// Per frame, seamless: submits = Poisson batches + 1 (2 on every frame
+// measured: one batch of 3 V-cycles), downloads = batches + 2 (the slots of
+// each batch, a few hundred bytes; the box's pixels; its alpha); without
+// seamless one submit and 2 downloads. On unified memory (lavapipe) the
+// downloads are reads of the mapped buffers after the wait
+// (vk::Recorder::read_back), not copies. Not thread-safe (one queue, kept
+// buffers).
 #pragma once
 #include <cstdint>
 #include <memory>
