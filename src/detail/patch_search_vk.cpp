@@ -259,7 +259,8 @@ struct VkPatchSearch::Impl {
 
   // `bytes` of `b` set to the word `v`: with host_fill and a host-visible
   // buffer written now (the record_* scratch: nothing recorded before uses
-  // it, and a fill on lavapipe waits for every dispatch before it), else a fill.
+  // it; no fill command, which llvmpipe runs by mapping the buffer), else a
+  // fill.
   static void set(vk::Recorder& rec, const vk::Buffer& b, uint32_t v, size_t bytes, bool host_fill) {
     if (host_fill && b.mapped())
       std::fill_n(static_cast<uint32_t*>(b.mapped()), bytes / 4, v);

@@ -839,7 +839,7 @@ void VkPoisson::Impl::run_device(vk::Recorder& r, const vk::Buffer& frame, const
   omega_box.ensure(ctx, ob.size(), S);
   upload(r, omega_box, ob.data(), ob.size());
   // Zeros: written now when host-visible (nothing recorded before uses these
-  // buffers; a fill on lavapipe waits for the dispatches before it).
+  // buffers; no fill command, which llvmpipe runs by mapping the buffer).
   for (auto [b, bytes] : {std::pair<DevBuf*, size_t>{&work, pl.work_cells * 16}, {&slots, size_t(slot_words) * 4}}) {
     if (b->buf.mapped())
       std::memset(b->buf.mapped(), 0, bytes);
