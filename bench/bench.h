@@ -48,5 +48,11 @@ void bench_raster(const Options& opt, nlohmann::json& results, int width, int he
 // raster-only render; `dataset`: a make-dataset directory (empty: generate
 // the full default one, N = 2,213).
 void bench_render(const Options& opt, nlohmann::json& results, const std::string& dataset, int width, int height);
+// The frame chain crop -> search -> blend -> Poisson -> paste: the
+// device-resident pipeline::FrameChain against the host chain render runs,
+// on rendered frames, with the synthetic 40-image database and noise
+// databases of the sizes in `noise_dbs`.
+void bench_frame_chain(const Options& opt, nlohmann::json& results, int width, int height,
+                       const std::vector<int>& noise_dbs);
 
 }  // namespace im::bench

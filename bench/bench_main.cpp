@@ -54,6 +54,14 @@ int main(int argc, char** argv) {
   rn->add_option("--dataset", rn_dataset, "A make-dataset directory to render (default: generate the full one)");
   rn->add_option("--width", rn_w, "Frame width")->capture_default_str()->check(CLI::Range(16, 8192));
   rn->add_option("--height", rn_h, "Frame height")->capture_default_str()->check(CLI::Range(16, 8192));
+  auto* fc = app.add_subcommand("frame-chain", "Crop -> search -> blend -> Poisson -> paste of rendered frames: the "
+                                              "device-resident FrameChain vs the host chain render runs");
+  common(fc);
+  int fc_w = 1280, fc_h = 720;
+  std::vector<int> fc_noise = {500};
+  fc->add_option("--width", fc_w, "Frame width")->capture_default_str()->check(CLI::Range(16, 8192));
+  fc->add_option("--height", fc_h, "Frame height")->capture_default_str()->check(CLI::Range(16, 8192));
+  fc->add_option("--noise-db", fc_noise, "Also noise databases of these sizes (241x201)")->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -83,6 +91,7 @@ int main(int argc, char** argv) {
     if (*dl) bench::bench_db_load(opt, doc["results"], dl_pack, dl_dir);
     if (*ra) bench::bench_raster(opt, doc["results"], ra_w, ra_h);
     if (*rn) bench::bench_render(opt, doc["results"], rn_dataset, rn_w, rn_h);
+    if (*fc) bench::bench_frame_chain(opt, doc["results"], fc_w, fc_h, fc_noise);
     if (!json_path.empty()) write_text_atomic(json_path, doc.dump(2) + "\n");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "innermouth-bench: %s\n", e.what());

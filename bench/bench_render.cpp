@@ -118,12 +118,14 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
     const nlohmann::json fj = read_json(full / "render.json"), rj = read_json(raster / "render.json");
 
     // Per-stage device time (medians over frames) and the frame loop's wall time.
-    const char* stages[] = {"raster_gpu_ms", "crop_gpu_ms", "search_gpu_ms", "blend_gpu_ms", "poisson_gpu_ms",
-                            "paste_gpu_ms"};
+    const char* stages[] = {"raster_gpu_ms", "chain_gpu_ms", "crop_gpu_ms", "search_gpu_ms", "blend_gpu_ms",
+                            "poisson_gpu_ms", "paste_gpu_ms"};
     // The same stages' wall times (the host waits for each submit, so a
     // stage's wall time is its device time plus its own uploads, downloads
     // and set-up).
-    const char* walls[] = {"raster_ms", "crop_ms", "search_ms", "blend_ms", "poisson_ms", "paste_ms"};
+    // With Vulkan the chain crop -> paste is one submit: its wall time is
+    // chain_ms, and only the raster has a wall time of its own.
+    const char* walls[] = {"raster_ms", "chain_ms", "crop_ms", "search_ms", "blend_ms", "poisson_ms", "paste_ms"};
     std::map<std::string, std::vector<double>> per;
     std::vector<double> device_sum, wall_sum, detail_ms, searched;
     for (const auto& f : fj["frames"]) {
@@ -131,7 +133,7 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
       for (const char* s : stages) {
         const double v = f["stats"].value(s, 0.0);
         per[s].push_back(v);
-        sum += v;
+        if (std::string(s) != "chain_gpu_ms") sum += v;  // the chain's is the sum of the five after it
       }
       for (const char* s : walls) {
         const double v = f["stats"].value(s, 0.0);
@@ -140,7 +142,8 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
       }
       device_sum.push_back(sum);
       wall_sum.push_back(ws);
-      detail_ms.push_back(f["stats"].value("detail_ms", 0.0));
+      // Detailization alone: the chain crop -> paste (Vulkan), or Detailer::run (--cpu).
+      detail_ms.push_back(f["stats"].value("chain_ms", f["stats"].value("detail_ms", 0.0)));
       searched.push_back(f["stats"].value("searched_patches", 0.0));
     }
     const int n = int(fj["frames"].size());
@@ -161,7 +164,7 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
                 stage_wall_ms, 100.0 * (wall_ms / stage_wall_ms - 1));
     std::printf("  stage shares of wall time (median ms a frame; device timestamps in brackets):");
     nlohmann::json share;
-    for (size_t i = 0; i < 6; ++i) {
+    for (size_t i = 0; i < 7; ++i) {
       const char* s = walls[i];
       const double m = median(per[s]);
       double tot = 0;
@@ -171,7 +174,7 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
       share[s] = {{"median_ms", m}, {"share", tot / std::max(1e-9, stage_wall_total)},
                   {"timestamp_median_ms", median(per[stages[i]])}};
     }
-    std::printf("\n  raster only (--no-detail, same frames): %.2f frames/s; Detailization only (Detailer::run, median "
+    std::printf("\n  raster only (--no-detail, same frames): %.2f frames/s; Detailization only (crop to paste, median "
                 "%.0f ms): %.2f frames/s; %.0f patches searched a frame (median)\n",
                 raster_fps, median(detail_ms), 1000.0 / std::max(1e-9, median(detail_ms)), median(searched));
     std::printf("  peak RSS %.0f MB = %.2fx the database's RGBA size (%.0f MB); raster-only run %.0f MB\n", e.max_rss_mb,

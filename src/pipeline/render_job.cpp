@@ -25,6 +25,7 @@
 #include "phonetics/syllables.h"
 #include "phonetics/textgrid.h"
 #include "pipeline/device.h"
+#include "pipeline/frame_chain.h"
 #include "pipeline/render_files.h"
 #include "pipeline/render_warp.h"
 #include "video/encoder.h"
@@ -313,25 +314,32 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
 
   // The database: streamed onto the device (Vulkan), so the run holds it
   // about once; the CPU backend keeps it loaded.
+  // Vulkan: the whole chain crop -> search -> blend -> Poisson -> paste on
+  // the device (pipeline/frame_chain.h), one read-back a frame. CPU: the
+  // references stage by stage (the same bytes but for the Poisson step).
   std::unique_ptr<MouthDb> db;
   std::unique_ptr<Detailer> det;
+  std::unique_ptr<FrameChain> chain;
   const int todo = int(std::count_if(frames.begin(), frames.end(), [&](int f) { return !have.complete.count(f); }));
   if (job.detail && todo > 0) {
+    int w = 0, h = 0;
     if (job.cpu) {  // the CPU search reads the database in place: it stays loaded
       db = std::make_unique<MouthDb>(load_mouth_db(files.mouth_db));
       det = std::make_unique<Detailer>(nullptr, *db, Backend::Cpu);
+      w = det->width(), h = det->height();
     } else {  // streamed onto the device, never whole on the host
-      det = std::make_unique<Detailer>(ctx, files.mouth_db);
+      chain = std::make_unique<FrameChain>(ctx, files.mouth_db);
+      w = chain->width(), h = chain->height();
     }
-    if (det->width() != in->db_width || det->height() != in->db_height)
+    if (w != in->db_width || h != in->db_height)
       throw InputError(where(files.mouth_db.string(), "width", "the database's images changed size while loading"));
   }
   std::unique_ptr<preview::Scene> scene;
   if (todo > 0)
     scene = std::make_unique<preview::Scene>(ctx, in->anim, in->teeth, in->tongue_db, in->plan, in->wall,
                                              in->scene_options(job.width, job.height));
-  std::unique_ptr<MouthWarp> warp;
-  if (job.detail && todo > 0) warp = std::make_unique<MouthWarp>(job.cpu ? nullptr : &ctx);
+  std::unique_ptr<MouthWarp> warp;  // the CPU references
+  if (job.detail && todo > 0 && job.cpu) warp = std::make_unique<MouthWarp>(nullptr);
   tell(say, format("innermouth render: %zu frame(s) of %s (%d complete already), %dx%d on %s; ready in %.1f s",
                    frames.size(), files.animation.c_str(), int(frames.size()) - todo, job.width, job.height,
                    ctx.device_name().c_str(), std::chrono::duration<double>(Clock::now() - t0).count()));
@@ -410,7 +418,27 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
         st["raster_ms"] = ms_since(t);
         st["raster_gpu_ms"] = sf.raster.gpu_ms;
         st["mask_pixels"] = sf.mask_pixels;
-        if (job.detail && sf.mask_pixels > 0) {
+        if (chain && sf.mask_pixels > 0) {
+          DetailOptions dopt;
+          dopt.seamless = job.seamless;
+          t = Clock::now();
+          FrameChain::Result r = chain->run(sf.raster.colour, sf.mask, sf.align, dopt);
+          st["chain_ms"] = ms_since(t);  // crop to paste, one submit (two with Poisson's check) and one read-back
+          st["chain_gpu_ms"] = r.gpu_ms;
+          st["crop_gpu_ms"] = r.crop_gpu_ms;
+          st["searched_patches"] = r.detail.searched;
+          st["search_gpu_ms"] = r.detail.search_gpu_ms;
+          st["blend_gpu_ms"] = r.detail.blend_gpu_ms;
+          st["poisson_gpu_ms"] = r.detail.poisson_gpu_ms;
+          st["poisson_cycles"] = r.detail.poisson_iterations;
+          st["poisson_error_estimate"] = r.detail.poisson_error_estimate;
+          st["poisson_unknowns"] = r.detail.poisson_unknowns;
+          st["paste_gpu_ms"] = r.paste_gpu_ms;
+          st["submits"] = r.submits;
+          st["downloads"] = r.downloads;
+          fin->colour = std::move(r.frame);
+          fin->alpha = std::move(r.alpha);
+        } else if (warp && sf.mask_pixels > 0) {
           t = Clock::now();
           double gpu = 0;
           const MouthWarp::Crop cropped = warp->crop(sf.raster.colour, sf.mask, sf.align, &gpu);

@@ -58,6 +58,24 @@ void Recorder::download(const Buffer& src, void* dst, size_t bytes, size_t src_o
   vkCmdCopyBuffer(cb, src.handle(), staging_.back().handle(), 1, &c);
   record_host_read_barrier(cb);
   downloads_.push_back({staging_.size() - 1, dst, bytes});
+  ++downloads_done_;
+}
+
+void Recorder::read_back(const Buffer& src, void* dst, size_t bytes, size_t src_offset) {
+  if (!src.mapped()) {
+    download(src, dst, bytes, src_offset);
+    return;
+  }
+  if (bytes == 0) return;
+  if (src_offset > src.size() || bytes > src.size() - src_offset)
+    throw VulkanError("Vulkan: Recorder::read_back past the end of the buffer");
+  VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+  vkCmdPipelineBarrier(cmd(), VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                       VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+  reads_.push_back({static_cast<const uint8_t*>(src.mapped()) + src_offset, dst, bytes});
+  ++downloads_done_;
 }
 
 void Recorder::dispatch(const Kernel& k, const std::vector<Binding>& bindings, const void* push, size_t push_bytes,
@@ -112,17 +130,39 @@ void Recorder::submit() {
   cmd();
   const uint32_t n_ts = uint32_t(labels_.size());
   if (n_ts > 0) cc_.write_timestamp(VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, n_ts);
-  cc_.submit_and_wait();
+  try {
+    cc_.submit_and_wait();
+  } catch (...) {
+    // Nothing of this recording may reach the next submit (its host
+    // pointers may be gone by then).
+    downloads_.clear();
+    reads_.clear();
+    labels_.clear();
+    sets_.reset();
+    staging_.clear();
+    throw;
+  }
+  ++submits_;
   for (const PendingDownload& d : downloads_) std::memcpy(d.dst, staging_[d.staging].mapped(), d.bytes);
   downloads_.clear();
+  for (const PendingRead& r : reads_) std::memcpy(r.dst, r.src, r.bytes);
+  reads_.clear();
   stages_.clear();
   if (n_ts > 0) {
     const std::vector<double> ms = cc_.timestamps_ms(n_ts + 1);
     for (uint32_t i = 0; i < n_ts; ++i) stages_.push_back({labels_[i], ms[i + 1] - ms[i]});
+    if (keep_history_) history_.insert(history_.end(), stages_.begin(), stages_.end());
   }
   labels_.clear();
   sets_.reset();
   staging_.clear();
+}
+
+double Recorder::history_ms(const std::string& label) const {
+  double s = 0;
+  for (auto& st : history_)
+    if (st.label == label) s += st.ms;
+  return s;
 }
 
 double Recorder::gpu_ms_total() const {

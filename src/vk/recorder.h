@@ -48,6 +48,14 @@ class Recorder {
                 uint32_t gx, uint32_t gy = 1, uint32_t gz = 1);
   // `dst` is written when submit() returns.
   void download(const Buffer& src, void* dst, size_t bytes, size_t src_offset = 0);
+  // Like download(), but `dst` gets what `src` holds at the END of the
+  // submit (so nothing recorded after may write those bytes): when `src` is
+  // host-visible (unified memory, lavapipe) they are read straight from its
+  // mapping after the wait, with no staging buffer and no copy command (a
+  // fresh staging buffer and the copy cost about 15 ms for 4 MB on the
+  // 2-core lavapipe machine); otherwise it is download(). Counted as a
+  // download either way.
+  void read_back(const Buffer& src, void* dst, size_t bytes, size_t src_offset = 0);
   // Marks a point in GPU time; stage i is the time between mark i and mark
   // i+1 (the last stage ends at submit).
   void timestamp(const std::string& label);
@@ -65,6 +73,21 @@ class Recorder {
   const std::vector<Stage>& stages() const { return stages_; }
   double gpu_ms_total() const;
 
+  // With keep_history(true), the stages of every submit since the last
+  // clear_history(), in order: for work that spans several submits (a chain
+  // whose Poisson solve submits in batches), where stages() only has the
+  // last one. Off by default (a long-lived recorder would grow it forever).
+  void keep_history(bool on) { keep_history_ = on; }
+  const std::vector<Stage>& history() const { return history_; }
+  // GPU ms of the history's stages labelled `label`.
+  double history_ms(const std::string& label) const;
+  void clear_history() { history_.clear(); }
+
+  // Queue submits and downloads (device -> host copies) made so far, for
+  // counting what a piece of work costs: take the difference.
+  int submits() const { return submits_; }
+  int downloads() const { return downloads_done_; }
+
  private:
   // The command buffer, begun on first use after a submit.
   VkCommandBuffer cmd();
@@ -81,8 +104,17 @@ class Recorder {
     size_t bytes;
   };
   std::vector<PendingDownload> downloads_;
+  struct PendingRead {
+    const void* src;
+    void* dst;
+    size_t bytes;
+  };
+  std::vector<PendingRead> reads_;  // read_back from host-visible buffers
   std::vector<std::string> labels_;
   std::vector<Stage> stages_;
+  std::vector<Stage> history_;
+  bool keep_history_ = false;
+  int submits_ = 0, downloads_done_ = 0;
 };
 
 }  // namespace im::vk
