@@ -169,8 +169,12 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
       const double m = median(per[s]);
       double tot = 0;
       for (double v : per[s]) tot += v;
-      std::printf(" %s %.1f (%.0f %%) [%.1f]", std::string(s).substr(0, std::string(s).size() - 3).c_str(), m,
-                  100.0 * tot / std::max(1e-9, stage_wall_total), median(per[stages[i]]));
+      // Stages without a wall time of their own (inside the chain's submit)
+      // are left out: lavapipe's compute timestamps inside one submit are
+      // shifted between labels (docs/perf.md), only their sum holds.
+      if (tot > 0)
+        std::printf(" %s %.1f (%.0f %%) [%.1f]", std::string(s).substr(0, std::string(s).size() - 3).c_str(), m,
+                    100.0 * tot / std::max(1e-9, stage_wall_total), median(per[stages[i]]));
       share[s] = {{"median_ms", m}, {"share", tot / std::max(1e-9, stage_wall_total)},
                   {"timestamp_median_ms", median(per[stages[i]])}};
     }
