@@ -379,6 +379,13 @@ TEST(PatchSearchPruned, DISABLED_Timing) {
     b = pruned.search(query.data(), queries, nullptr, &st);
   });
   expect_same(a, b, "timing");
+  if (std::getenv("IM_PRUNED_BENCH_NAIVE") != nullptr) {  // once: it is slow
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto c = patch_search_naive(v, query.data(), queries);
+    std::printf("patch_search_naive (1 run) %.1f ms\n",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1e3);
+    expect_same(a, c, "timing naive");
+  }
   std::printf("N=%d %dx%d queries=%zu: CpuPatchSearch %.1f ms, PrunedPatchSearch %.1f ms (%.2fx), evaluated %.4f, "
               "bound table %.1f MB\n",
               v.count, v.width, v.height, queries.size(), tc * 1e3, tp * 1e3, tc / tp, fraction(st),

@@ -194,6 +194,26 @@ std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std:
         }
         keys_fn(s, qs, npad_, keys.data() + size_t(pos) * size_t(npad_));
       }
+    // The candidate of the smallest key is often the match: cost it first so
+    // that the survivors below are few.
+    {
+      int32_t kmin = INT32_MAX;
+      int at = -1;
+      for (int pos = 0; pos < npos; ++pos) {
+        const int32_t* kp = keys.data() + size_t(pos) * size_t(npad_);
+        int32_t m = INT32_MAX;
+        for (int i = 0; i < N; ++i) m = std::min(m, kp[i]);
+        if (m < kmin) {
+          kmin = m;
+          at = pos;
+        }
+      }
+      const int32_t* kp = keys.data() + size_t(at) * size_t(npad_);
+      const int i = int(std::find(kp, kp + N, kmin) - kp);
+      const int r = r0 + at / nc, c = c0 + at % nc;
+      if (int64_t(kmin) <= 9 * int64_t(best.cost) && !(i == best.image && r == best.row && c == best.col))
+        best.offer(ssd(i, r, c, best.cost), i, r, c);
+    }
     // Survivors: key <= 9 * best, packed as key << 32 | image << 5 | position.
     surv.clear();
     const int64_t limit = 9 * int64_t(best.cost);
