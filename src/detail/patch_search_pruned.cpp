@@ -129,15 +129,19 @@ std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std:
     n_cand += uint64_t(npos) * uint64_t(N);
 
     // The query patch: its 108 values and its 12 cell sums.
-    int32_t qv[kPatch][kPatch * 3];
+    // qv keeps the RGBA layout (alpha masked out below) so that a patch row is
+    // one straight loop of 24 values.
+    int32_t qv[kPatch][kPatch * 4];
     int32_t qs[kCellTerms] = {};
     for (int dy = 0; dy < kPatch; ++dy) {
       const uint8_t* p = query + (size_t(kStride * qp.row + dy) * size_t(W) + size_t(kStride * qp.col)) * 4;
-      for (int dx = 0; dx < kPatch; ++dx, p += 4)
+      for (int dx = 0; dx < kPatch; ++dx, p += 4) {
         for (int ch = 0; ch < 3; ++ch) {
-          qv[dy][dx * 3 + ch] = p[ch];
+          qv[dy][dx * 4 + ch] = p[ch];
           qs[((dy / kStride) * 2 + dx / kStride) * 3 + ch] += p[ch];
         }
+        qv[dy][dx * 4 + 3] = 0;
+      }
     }
     // Exact SSD against image i at grid patch (c, r); stops (returning some
     // value > limit) once a row's partial sum exceeds limit.
@@ -148,11 +152,12 @@ std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std:
       for (int dy = 0; dy < kPatch; ++dy) {
         const uint8_t* p = img + (size_t(kStride * r + dy) * size_t(W) + size_t(kStride * c)) * 4;
         const int32_t* qrow = qv[dy];
-        for (int dx = 0; dx < kPatch; ++dx, p += 4)
-          for (int ch = 0; ch < 3; ++ch) {
-            const int32_t d = qrow[dx * 3 + ch] - int32_t(p[ch]);
-            sum += uint32_t(d * d);
-          }
+        uint32_t row = 0;
+        for (int k = 0; k < kPatch * 4; ++k) {
+          const int32_t d = qrow[k] - int32_t(p[k]);
+          row += uint32_t(d * d) & ((k & 3) == 3 ? 0u : ~0u);  // alpha ignored
+        }
+        sum += row;
         if (sum > limit) return sum;
       }
       return sum;
@@ -224,9 +229,15 @@ std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std:
     }
 
     // (3) Best-first exact evaluation.
-    std::sort(surv.begin(), surv.end());
+    // Sorting pays only when the bound leaves few (unstructured data leaves
+    // nearly all): then the survivors are costed in tie order instead.
+    const bool sorted = surv.size() * 8 <= size_t(npos) * size_t(N);
+    if (sorted) std::sort(surv.begin(), surv.end());
     for (const uint64_t v : surv) {
-      if (int64_t(v >> 32) > 9 * int64_t(best.cost)) break;
+      if (int64_t(v >> 32) > 9 * int64_t(best.cost)) {
+        if (sorted) break;
+        continue;
+      }
       const int i = int((v >> 5) & ((uint64_t(1) << 27) - 1)), pos = int(v & 31);
       const int r = r0 + pos / nc, c = c0 + pos % nc;
       if (i == best.image && r == best.row && c == best.col) continue;  // a guess already costed
