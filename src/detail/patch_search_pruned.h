@@ -23,12 +23,16 @@
 // trusted): `guess[n]` if given, the matches already found in this call for
 // the left and the upper neighbour query shifted by one patch, and the
 // co-located patch of 8 images spread over the database. (2) key of every
-// candidate (vectorised over images, from the table below); those with
-// key > 9 * best are dropped. (3) The survivors sorted by key, evaluated
-// best-first: the scan stops at the first key > 9 * best (all later ones are
-// larger); the exact SSD stops as soon as a partial sum (per patch row)
-// exceeds best. Every evaluated candidate is compared on (cost, image, row,
-// col), so the order of evaluation does not matter for the tie rule.
+// candidate (vectorised over images, from the table below); the candidate of
+// the smallest key is costed next (it is often the match), then those with
+// key > 9 * best are dropped. (3) The survivors, sorted by key when they are
+// at most 1/8 of the candidates, are evaluated best-first: the scan stops at
+// the first key > 9 * best (all later ones are larger). When more survive
+// (unstructured data, where the bound is weak) they are costed unsorted, in
+// (image, row, col) order, each skipped if key > 9 * the current best. The
+// exact SSD stops as soon as a partial sum (per patch row) exceeds best. Every
+// evaluated candidate is compared on (cost, image, row, col), so the order of
+// evaluation does not matter for the tie rule.
 //
 // Memory (bound_bytes): the cell sums, int16, [cell][channel][image], with
 // the image count padded to a multiple of 16:
