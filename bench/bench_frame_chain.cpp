@@ -1,7 +1,7 @@
 // innermouth-bench frame-chain: one frame's mouth through crop -> search ->
 // blend -> Poisson -> paste, the device-resident pipeline::FrameChain (one
-// read-back) against the host chain `innermouth render` runs (MouthWarp::
-// crop, Detailer(Vulkan)::run, MouthWarp::paste: the frame crosses the host
+// read-back) against the host chain (pipeline/host_chain.h: crop,
+// Detailer(Vulkan)::run, paste: the frame crosses the host
 // four times), side by side in one process on the same rendered frames of
 // the synthetic speaker, alternating frame by frame; the bytes are compared
 // on every frame.
@@ -20,43 +20,21 @@
 #include "mouthdb/mouth_db.h"
 #include "pipeline/frame_chain.h"
 #include "pipeline/inputs.h"
-#include "pipeline/render_warp.h"
+#include "pipeline/host_chain.h"
 #include "preview/scene.h"
 #include "synth/dataset.h"
+#include "synth/rng.h"
 #include "vk/context.h"
 
 namespace fs = std::filesystem;
 
 namespace im::bench {
 
-namespace {
-// Deterministic RGBA8 noise (xorshift64*), the tests' random_rgba.
-std::vector<uint8_t> noise_bytes(size_t bytes, uint64_t seed) {
-  std::vector<uint8_t> v(bytes);
-  uint64_t s = seed * 0x9E3779B97F4A7C15ull + 1;
-  size_t i = 0;
-  for (; i + 8 <= bytes; i += 8) {
-    s ^= s >> 12;
-    s ^= s << 25;
-    s ^= s >> 27;
-    const uint64_t r = s * 2685821657736338717ull;
-    std::memcpy(v.data() + i, &r, 8);
-  }
-  for (; i < bytes; ++i) v[i] = uint8_t(i * 131 + seed);
-  return v;
-}
-}  // namespace
 
 void bench_frame_chain(const Options& opt, nlohmann::json& results, int width, int height,
                        const std::vector<int>& noise_dbs) {
-  const fs::path dir = fs::temp_directory_path() / ("im-bench-chain-" + std::to_string(::getpid()));
-  struct Cleanup {
-    fs::path p;
-    ~Cleanup() {
-      std::error_code ec;
-      fs::remove_all(p, ec);
-    }
-  } cleanup{dir};
+  const ScratchDir scratch("chain");
+  const fs::path& dir = scratch.path();
   synth::DatasetOptions o;
   o.out = dir / "ds";
   o.mouth_images = 40;
@@ -96,24 +74,19 @@ void bench_frame_chain(const Options& opt, nlohmann::json& results, int width, i
     d.db.width = 241;
     d.db.height = 201;
     d.db.entries.resize(size_t(n));
-    d.db.rgba = noise_bytes(size_t(241) * 201 * 4 * size_t(n), 5);
+    d.db.rgba = synth::noise_bytes(size_t(241) * 201 * 4 * size_t(n), 5);
     dbs.push_back(std::move(d));
   }
   for (const Db& d : dbs) {
     pipeline::FrameChain chain(ctx, d.db);
-    pipeline::MouthWarp warp(&ctx);
-    Detailer det(&ctx, d.db, Backend::Vulkan);
+    pipeline::HostChain host(&ctx, d.db);
     DetailOptions dopt;  // seamless, as render's default
     std::vector<double> h_wall, h_gpu, c_wall, c_gpu, c_submits, c_downloads;
     int mismatched = 0;
     auto host_run = [&](const preview::SceneFrame& sf, double* gpu) {
-      double g1 = 0, g2 = 0;
-      DetailStats ds;
-      const pipeline::MouthWarp::Crop c = warp.crop(sf.raster.colour, sf.mask, sf.align, &g1);
-      const Rgba8Image detailed = det.run(c.image, c.mask, dopt, nullptr, &ds);
-      composite::PasteResult p = warp.paste(sf.raster.colour, detailed, c.mask, sf.align, &g2);
-      if (gpu) *gpu = g1 + ds.gpu_ms + g2;
-      return p;
+      pipeline::HostChain::Result r = host.run(sf.raster.colour, sf.mask, sf.align, dopt);
+      if (gpu) *gpu = r.crop_gpu_ms + r.detail.gpu_ms + r.paste_gpu_ms;
+      return std::move(r.pasted);
     };
     host_run(frames[0], nullptr);  // warm-up: first dispatches, buffers
     chain.run(frames[0].raster.colour, frames[0].mask, frames[0].align, dopt);
@@ -135,7 +108,7 @@ void bench_frame_chain(const Options& opt, nlohmann::json& results, int width, i
     const size_t runs = h_wall.size();
     std::printf(
         "frame-chain %dx%d, %s, %zu frames x %d on %s:\n"
-        "  host chain (MouthWarp::crop + Detailer::run + MouthWarp::paste): %.1f ms wall, %.1f ms GPU (medians)\n"
+        "  host chain (HostChain: crop + Detailer::run + paste, a submit each): %.1f ms wall, %.1f ms GPU (medians)\n"
         "  FrameChain::run (device-resident):                               %.1f ms wall, %.1f ms GPU (medians), "
         "%.0f submits, %.0f downloads a frame (median); %d of %zu frames differ\n",
         width, height, d.name.c_str(), frames.size(), opt.reps, ctx.device_name().c_str(), median(h_wall),

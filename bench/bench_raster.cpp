@@ -21,14 +21,8 @@ namespace fs = std::filesystem;
 namespace im::bench {
 
 void bench_raster(const Options& opt, nlohmann::json& results, int width, int height) {
-  const fs::path dir = fs::temp_directory_path() / ("im-bench-raster-" + std::to_string(::getpid()));
-  struct Cleanup {
-    fs::path p;
-    ~Cleanup() {
-      std::error_code ec;
-      fs::remove_all(p, ec);
-    }
-  } cleanup{dir};
+  const ScratchDir scratch("raster");
+  const fs::path& dir = scratch.path();
   synth::DatasetOptions o;
   o.out = dir / "ds";
   o.mouth_images = 11;  // the mouth database is not used here

@@ -74,15 +74,8 @@ std::string tail(const fs::path& p) {
 }  // namespace
 
 void bench_render(const Options& opt, nlohmann::json& results, const std::string& dataset_dir, int width, int height) {
-  const fs::path tmp = fs::temp_directory_path() / ("im-bench-render-" + std::to_string(::getpid()));
-  struct Cleanup {
-    fs::path p;
-    ~Cleanup() {
-      std::error_code ec;
-      fs::remove_all(p, ec);
-    }
-  } cleanup{tmp};
-  fs::create_directories(tmp);
+  const ScratchDir scratch("render");
+  const fs::path& tmp = scratch.path();
   fs::path ds = dataset_dir;
   if (ds.empty()) {
     synth::DatasetOptions o;

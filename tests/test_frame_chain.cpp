@@ -1,6 +1,6 @@
 // The device-resident frame chain (pipeline/frame_chain.h): byte for byte
-// the host chain `innermouth render` runs (MouthWarp::crop, Detailer
-// (Vulkan)::run, MouthWarp::paste), on rendered frames of the synthetic
+// the host chain (pipeline/host_chain.h: crop, Detailer(Vulkan)::run,
+// paste, each stage its own submit), on rendered frames of the synthetic
 // speaker and on noise of awkward sizes, with and without the seamless
 // transition, an empty mask, and how few submits and downloads a frame takes.
 // Also the device entry points it is built from (VkPatchSearch::
@@ -29,7 +29,7 @@
 #include "mouthdb/mouth_db.h"
 #include "pipeline/frame_chain.h"
 #include "pipeline/inputs.h"
-#include "pipeline/render_warp.h"
+#include "pipeline/host_chain.h"
 #include "preview/scene.h"
 #include "synth/dataset.h"
 #include "test_support.h"
@@ -75,28 +75,7 @@ preview::Scene& scene(int w, int h) {
   return *s;
 }
 
-// The host chain, as render_job.cpp runs it per frame.
-struct HostChain {
-  pipeline::MouthWarp warp;
-  Detailer det;
-  HostChain(vk::Context& c, const MouthDb& db) : warp(&c), det(&c, db, Backend::Vulkan) {}
-  struct Out {
-    composite::PasteResult pasted;
-    DetailStats ds;
-    Rgba8Image crop;
-    std::vector<uint8_t> crop_mask;
-  };
-  Out run(const Rgba8Image& raster, const std::vector<uint8_t>& mask, const composite::MouthAlign& a,
-          const DetailOptions& opt) {
-    Out o;
-    pipeline::MouthWarp::Crop c = warp.crop(raster, mask, a);
-    const Rgba8Image detailed = det.run(c.image, c.mask, opt, nullptr, &o.ds);
-    o.pasted = warp.paste(raster, detailed, c.mask, a);
-    o.crop = std::move(c.image);
-    o.crop_mask = std::move(c.mask);
-    return o;
-  }
-};
+using HostChain = pipeline::HostChain;
 
 size_t count_diff(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
   if (a.size() != b.size()) return std::max(a.size(), b.size());
@@ -112,8 +91,8 @@ pipeline::FrameChain::Result expect_same(pipeline::FrameChain& chain, HostChain&
   SCOPED_TRACE(what + (seamless ? " seamless" : " no seamless"));
   DetailOptions opt;
   opt.seamless = seamless;
-  const HostChain::Out want = host.run(raster, mask, a, opt);
-  // The host chain's stages are the references (MouthWarp's own tests check
+  const HostChain::Result want = host.run(raster, mask, a, opt);
+  // The host chain's stages are the references (the MouthWarp tests check
   // more): the crop and its mask.
   EXPECT_EQ(count_diff(want.crop.px, composite::crop_ref(raster, a).px), 0u);
   EXPECT_EQ(count_diff(want.crop_mask, composite::crop_mask_ref(mask, raster.width, raster.height, a)), 0u);
@@ -125,10 +104,10 @@ pipeline::FrameChain::Result expect_same(pipeline::FrameChain& chain, HostChain&
   EXPECT_EQ(got.frame.height, raster.height);
   EXPECT_EQ(count_diff(got.frame.px, want.pasted.frame.px), 0u) << "frame bytes differ";
   EXPECT_EQ(count_diff(got.alpha, want.pasted.alpha), 0u) << "alpha bytes differ";
-  EXPECT_EQ(got.detail.searched, want.ds.searched);
-  EXPECT_EQ(got.detail.poisson_iterations, want.ds.poisson_iterations);
-  EXPECT_EQ(got.detail.poisson_unknowns, want.ds.poisson_unknowns);
-  EXPECT_EQ(got.detail.poisson_error_estimate, want.ds.poisson_error_estimate);
+  EXPECT_EQ(got.detail.searched, want.detail.searched);
+  EXPECT_EQ(got.detail.poisson_iterations, want.detail.poisson_iterations);
+  EXPECT_EQ(got.detail.poisson_unknowns, want.detail.poisson_unknowns);
+  EXPECT_EQ(got.detail.poisson_error_estimate, want.detail.poisson_error_estimate);
   const bool any = std::any_of(want.crop_mask.begin(), want.crop_mask.end(), [](uint8_t v) { return v > 127; });
   if (!any) {  // answered on the host
     EXPECT_EQ(got.submits, 0);
@@ -167,7 +146,7 @@ class FrameChain : public im::test::VkTest {};
 TEST_F(FrameChain, SameBytesAsTheHostChainOnRenderedFrames) {
   World& W = world();
   pipeline::FrameChain chain(ctx(), W.db);
-  HostChain host(ctx(), W.db);
+  HostChain host(&ctx(), W.db);
   const Animation& anim = W.in->anim;
   int widest = 0;
   for (int f = 1; f < anim.frames(); ++f)
@@ -214,7 +193,7 @@ TEST_F(FrameChain, SameBytesOnNoiseOfAwkwardSizes) {
     db.entries.resize(size_t(c.n));
     db.rgba = im::test::random_rgba(size_t(c.dw) * c.dh * size_t(c.n), ++seed);
     pipeline::FrameChain chain(ctx(), db);
-    HostChain host(ctx(), db);
+    HostChain host(&ctx(), db);
     const MouthFrame fr{c.dw * 0.5f, c.dh * 0.5f, c.dw * 0.25f, ""};
     const composite::MouthAlign a =
         composite::align_mouth({c.cx, c.cy}, fr.half_width / c.scale, c.roll, fr, c.dw, c.dh);
@@ -235,7 +214,7 @@ TEST_F(FrameChain, SameBytesOnNoiseOfAwkwardSizes) {
 TEST_F(FrameChain, EmptyMaskAndMaskOutsideTheCrop) {
   World& W = world();
   pipeline::FrameChain chain(ctx(), W.db);
-  HostChain host(ctx(), W.db);
+  HostChain host(&ctx(), W.db);
   const preview::SceneFrame sf = scene(320, 180).render(0, preview::View{true, 33, 0});
   for (bool seamless : {true, false}) {
     const std::vector<uint8_t> empty(sf.mask.size(), 0);

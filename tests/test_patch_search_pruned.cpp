@@ -23,15 +23,7 @@
 namespace im {
 namespace {
 
-struct Images {
-  int width = 0, height = 0, count = 0;
-  std::vector<uint8_t> rgba;
-  Images(int w, int h, int n) : width(w), height(h), count(n), rgba(size_t(w) * h * 4 * n, 0) {}
-  size_t bytes() const { return size_t(width) * height * 4; }
-  uint8_t* image(int i) { return rgba.data() + size_t(i) * bytes(); }
-  uint8_t* px(int i, int x, int y) { return image(i) + (size_t(y) * width + x) * 4; }
-  MouthDbView view() const { return {width, height, count, rgba.data()}; }
-};
+using test::Images;
 
 void fill_random(uint8_t* p, size_t bytes, uint32_t seed) {
   std::mt19937 rng(seed);

@@ -22,7 +22,9 @@
 #include "core/error.h"
 #include "detail/grid.h"
 #include "formats/animation.h"
+#include "mouthdb/mouth_db.h"
 #include "synth/head_gltf.h"
+#include "synth/rng.h"
 #include "vk/context.h"
 
 namespace im::test {
@@ -176,22 +178,20 @@ class VkTest : public ::testing::Test {
   int errors_before_ = 0;
 };
 
-// Deterministic noise bytes (xorshift64*): fast enough for the 794 MB
+// Deterministic noise bytes (synth/rng.h): fast enough for the 794 MB
 // databases of the N = 4,096 tests.
-inline std::vector<uint8_t> noise(size_t bytes, uint64_t seed) {
-  std::vector<uint8_t> v(bytes);
-  uint64_t s = seed * 0x9E3779B97F4A7C15ull + 1;
-  size_t i = 0;
-  for (; i + 8 <= bytes; i += 8) {
-    s ^= s >> 12;
-    s ^= s << 25;
-    s ^= s >> 27;
-    const uint64_t r = s * 2685821657736338717ull;
-    std::memcpy(v.data() + i, &r, 8);
-  }
-  for (; i < bytes; ++i) v[i] = uint8_t(i * 131 + seed);
-  return v;
-}
+inline std::vector<uint8_t> noise(size_t bytes, uint64_t seed) { return synth::noise_bytes(bytes, seed); }
+
+// N RGBA8 images of W x H, one after another (a database in memory).
+struct Images {
+  int width = 0, height = 0, count = 0;
+  std::vector<uint8_t> rgba;
+  Images(int w, int h, int n) : width(w), height(h), count(n), rgba(size_t(w) * h * 4 * n, 0) {}
+  size_t bytes() const { return size_t(width) * height * 4; }
+  uint8_t* image(int i) { return rgba.data() + size_t(i) * bytes(); }
+  uint8_t* px(int i, int x, int y) { return image(i) + (size_t(y) * width + x) * 4; }
+  MouthDbView view() const { return {width, height, count, rgba.data()}; }
+};
 
 // Deterministic RGBA8 noise (alpha random too: it must be ignored).
 inline std::vector<uint8_t> random_rgba(size_t pixels, uint64_t seed) { return noise(pixels * 4, seed); }

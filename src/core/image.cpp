@@ -91,7 +91,7 @@ std::vector<uint8_t> read_mask(const fs::path& path, int expect_w, int expect_h)
   return m;
 }
 
-static fs::path temp_beside(const fs::path& path) {
+fs::path temp_beside(const fs::path& path) {
   fs::path t = path;
   t += ".tmp-" + std::to_string(::getpid()) + path.extension().string();
   return t;

@@ -53,6 +53,11 @@ void write_grey_atomic(const std::filesystem::path& path, int width, int height,
 // Writes a single-channel 16-bit image (PNG) the same way.
 void write_grey16_atomic(const std::filesystem::path& path, int width, int height, const uint16_t* grey);
 
+// The temporary name the write_*_atomic functions use beside `path`:
+// NAME.tmp-PID.EXT (the extension kept, so format-by-extension writers work;
+// image_files_in skips such names). For other writers of whole files.
+std::filesystem::path temp_beside(const std::filesystem::path& path);
+
 // Writes text the same way (temp + rename).
 void write_text_atomic(const std::filesystem::path& path, const std::string& text);
 

@@ -40,17 +40,6 @@ Detailer::Detailer(vk::Context* ctx, const MouthDb& db, Backend backend) : impl_
   }
 }
 
-Detailer::Detailer(vk::Context& ctx, const std::filesystem::path& db) : impl_(std::make_unique<Impl>()) {
-  Impl& m = *impl_;
-  const MouthDb head = load_mouth_db_manifest(db);
-  m.backend = Backend::Vulkan;
-  m.W = head.width;
-  m.H = head.height;
-  m.gpu = std::make_unique<VkPatchSearch>(ctx, head.width, head.height, head.count(),
-                                          [&](const VkPatchSearch::ImageSink& sink) { stream_mouth_db(db, 64, sink); });
-  m.poisson = std::make_unique<VkPoisson>(ctx);
-}
-
 Detailer::~Detailer() = default;
 int Detailer::width() const { return impl_->W; }
 int Detailer::height() const { return impl_->H; }

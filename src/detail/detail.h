@@ -2,7 +2,6 @@
 // overlap blending and (optionally) the Poisson seamless transition of one
 // frame against a mouth database already on the device.
 #pragma once
-#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -43,10 +42,6 @@ class Detailer {
   // null for Backend::Cpu. With Backend::Cpu the blend reads `db` itself, so
   // `db` must outlive the Detailer (it is not copied).
   Detailer(vk::Context* ctx, const MouthDb& db, Backend backend);
-  // Backend::Vulkan from a database directory or pack, streamed to the device
-  // in batches (stream_mouth_db): the host never holds the whole database.
-  // InputError like load_mouth_db.
-  Detailer(vk::Context& ctx, const std::filesystem::path& db);
   ~Detailer();
   Detailer(const Detailer&) = delete;
   Detailer& operator=(const Detailer&) = delete;

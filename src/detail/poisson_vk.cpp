@@ -44,6 +44,18 @@ constexpr int64_t kLoopBudget = 49152;
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
+void check_omega(int w, int h, const std::vector<uint8_t>& omega) {
+  const size_t n = size_t(w) * size_t(h);
+  if (omega.size() != n)
+    throw std::invalid_argument("VkPoisson: omega has " + std::to_string(omega.size()) + " bytes, expected " +
+                                std::to_string(n));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (omega[size_t(y) * w + x] && (x == 0 || y == 0 || x == w - 1 || y == h - 1))
+        throw std::invalid_argument("VkPoisson: omega contains the border pixel (" + std::to_string(x) + "," +
+                                    std::to_string(y) + ")");
+}
+
 void check_inputs(const Rgba8Image& frame, const Rgba8Image& guide, const std::vector<uint8_t>& omega) {
   const int w = frame.width, h = frame.height;
   const size_t n = size_t(w) * size_t(h);
@@ -54,14 +66,7 @@ void check_inputs(const Rgba8Image& frame, const Rgba8Image& guide, const std::v
     throw std::invalid_argument("VkPoisson: guide is " + std::to_string(guide.width) + "x" +
                                 std::to_string(guide.height) + ", frame is " + std::to_string(w) + "x" +
                                 std::to_string(h));
-  if (omega.size() != n)
-    throw std::invalid_argument("VkPoisson: omega has " + std::to_string(omega.size()) + " bytes, expected " +
-                                std::to_string(n));
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (omega[size_t(y) * w + x] && (x == 0 || y == 0 || x == w - 1 || y == h - 1))
-        throw std::invalid_argument("VkPoisson: omega contains the border pixel (" + std::to_string(x) + "," +
-                                    std::to_string(y) + ")");
+  check_omega(w, h, omega);
 }
 
 // One grid level on the host: the operator on its unknowns as a 9-point
@@ -238,17 +243,6 @@ void check_options(const VkPoissonOptions& opt) {
     throw std::invalid_argument("VkPoisson: coarse sweeps out of range 0..4");
 }
 
-void check_omega(int w, int h, const std::vector<uint8_t>& omega) {
-  const size_t n = size_t(w) * size_t(h);
-  if (omega.size() != n)
-    throw std::invalid_argument("VkPoisson: omega has " + std::to_string(omega.size()) + " bytes, expected " +
-                                std::to_string(n));
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (omega[size_t(y) * w + x] && (x == 0 || y == 0 || x == w - 1 || y == h - 1))
-        throw std::invalid_argument("VkPoisson: omega contains the border pixel (" + std::to_string(x) + "," +
-                                    std::to_string(y) + ")");
-}
 
 // Builds the plan; false for an empty Omega. Throws std::invalid_argument
 // when Omega is too large (before anything is recorded).

@@ -25,7 +25,8 @@ namespace {
 // The `n` frames with the widest mouth opening, at least 8 frames apart, in
 // frame order.
 std::vector<int> widest_frames(const std::filesystem::path& dataset, int n) {
-  const Animation anim = load_animation(dataset / "animation.glb", dataset / "landmarks.json");
+  const InputFiles files = dataset_files(dataset);
+  const Animation anim = load_animation(files.animation, files.landmarks);
   std::vector<int> order(size_t(anim.frames()));
   for (int f = 0; f < anim.frames(); ++f) order[size_t(f)] = f;
   std::stable_sort(order.begin(), order.end(),

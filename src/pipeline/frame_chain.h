@@ -2,8 +2,8 @@
 // crop into the mouth database's frame -> patch search -> overlap blend ->
 // Poisson seamless transition -> paste back, with one read-back of the
 // finished frame (the issue: "not through PNG files or host copies between
-// stages"). The same bytes as the host chain that `innermouth render` runs
-// (MouthWarp::crop, Detailer(Backend::Vulkan)::run, MouthWarp::paste):
+// stages"). The same bytes as the stage-by-stage host chain
+// (pipeline/host_chain.h: crop, Detailer(Backend::Vulkan)::run, paste):
 // composite::paste_ref(raster, detailed, crop_mask_ref(mask), a) with
 // detailed = Detailer::run(crop_ref(raster), crop_mask_ref(mask), opt).
 //

@@ -1,7 +1,6 @@
 #include "pipeline/render_files.h"
 
 #include <OpenImageIO/imageio.h>
-#include <unistd.h>
 #include <xxhash.h>
 
 #include <algorithm>
@@ -43,12 +42,6 @@ uint64_t hash_file(const fs::path& p, uint64_t* bytes) {
   if (bad) throw InputError(where(p.string(), "", "read error (while hashing it)"));
   if (bytes) *bytes = n;
   return h;
-}
-
-fs::path temp_beside(const fs::path& path) {
-  fs::path t = path;
-  t += ".tmp-" + std::to_string(::getpid()) + path.extension().string();
-  return t;
 }
 
 }  // namespace

@@ -26,8 +26,8 @@
 #include "phonetics/textgrid.h"
 #include "pipeline/device.h"
 #include "pipeline/frame_chain.h"
+#include "pipeline/host_chain.h"
 #include "pipeline/render_files.h"
-#include "pipeline/render_warp.h"
 #include "video/encoder.h"
 #include "vk/check.h"
 #include "vk/context.h"
@@ -264,6 +264,52 @@ void write_render_json(const fs::path& out, const RunKey& key, const RenderJob& 
   write_text_atomic(out / "render.json", j.dump(1) + "\n");
 }
 
+// Detailization of one rendered frame into `fin`: on the device (`chain`),
+// stage by stage on the CPU (`host`), or neither (--no-detail, or a shut
+// mouth): the raster's frame and mask.
+void detail_frame(preview::SceneFrame& sf, FrameChain* chain, HostChain* host, bool seamless, Finished& fin) {
+  json& st = fin.stats;
+  if ((!chain && !host) || sf.mask_pixels == 0) {
+    fin.colour = std::move(sf.raster.colour);
+    fin.alpha = sf.mask;
+    return;
+  }
+  DetailOptions opt;
+  opt.seamless = seamless;
+  const auto t = Clock::now();
+  DetailStats ds;
+  if (chain) {
+    FrameChain::Result r = chain->run(sf.raster.colour, sf.mask, sf.align, opt);
+    st["chain_ms"] = ms_since(t);  // crop to paste, one submit (two with Poisson's check) and one read-back
+    st["chain_gpu_ms"] = r.gpu_ms;
+    st["crop_gpu_ms"] = r.crop_gpu_ms;
+    st["search_gpu_ms"] = r.detail.search_gpu_ms;
+    st["blend_gpu_ms"] = r.detail.blend_gpu_ms;
+    st["poisson_gpu_ms"] = r.detail.poisson_gpu_ms;
+    st["paste_gpu_ms"] = r.paste_gpu_ms;
+    st["submits"] = r.submits;
+    st["downloads"] = r.downloads;
+    ds = r.detail;
+    fin.colour = std::move(r.frame);
+    fin.alpha = std::move(r.alpha);
+  } else {
+    HostChain::Result r = host->run(sf.raster.colour, sf.mask, sf.align, opt);
+    st["crop_ms"] = r.crop_ms;
+    st["detail_ms"] = r.detail_ms;
+    st["search_ms"] = r.detail.search_ms;
+    st["blend_ms"] = r.detail.blend_ms;
+    st["poisson_ms"] = r.detail.poisson_ms;
+    st["paste_ms"] = r.paste_ms;
+    ds = r.detail;
+    fin.colour = std::move(r.pasted.frame);
+    fin.alpha = std::move(r.pasted.alpha);
+  }
+  st["searched_patches"] = ds.searched;
+  st["poisson_cycles"] = ds.poisson_iterations;
+  st["poisson_error_estimate"] = ds.poisson_error_estimate;
+  st["poisson_unknowns"] = ds.poisson_unknowns;
+}
+
 // A call the validation layer reports (a buffer of size 0,
 // VUID-VkBufferCreateInfo-size-00912) and drivers survive.
 void make_a_validation_error(const vk::Context& ctx) {
@@ -312,22 +358,20 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
   }
   for (const char* sub : {"frames", "mask", "meta"}) fs::create_directories(job.out / sub, ec);
 
-  // The database: streamed onto the device (Vulkan), so the run holds it
-  // about once; the CPU backend keeps it loaded.
   // Vulkan: the whole chain crop -> search -> blend -> Poisson -> paste on
   // the device (pipeline/frame_chain.h), one read-back a frame. CPU: the
   // references stage by stage (the same bytes but for the Poisson step).
   std::unique_ptr<MouthDb> db;
-  std::unique_ptr<Detailer> det;
+  std::unique_ptr<HostChain> host;
   std::unique_ptr<FrameChain> chain;
   const int todo = int(std::count_if(frames.begin(), frames.end(), [&](int f) { return !have.complete.count(f); }));
   if (job.detail && todo > 0) {
     int w = 0, h = 0;
     if (job.cpu) {  // the CPU search reads the database in place: it stays loaded
       db = std::make_unique<MouthDb>(load_mouth_db(files.mouth_db));
-      det = std::make_unique<Detailer>(nullptr, *db, Backend::Cpu);
-      w = det->width(), h = det->height();
-    } else {  // streamed onto the device, never whole on the host
+      host = std::make_unique<HostChain>(nullptr, *db);
+      w = host->width(), h = host->height();
+    } else {  // the database streamed onto the device, never whole on the host
       chain = std::make_unique<FrameChain>(ctx, files.mouth_db);
       w = chain->width(), h = chain->height();
     }
@@ -338,8 +382,6 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
   if (todo > 0)
     scene = std::make_unique<preview::Scene>(ctx, in->anim, in->teeth, in->tongue_db, in->plan, in->wall,
                                              in->scene_options(job.width, job.height));
-  std::unique_ptr<MouthWarp> warp;  // the CPU references
-  if (job.detail && todo > 0 && job.cpu) warp = std::make_unique<MouthWarp>(nullptr);
   tell(say, format("innermouth render: %zu frame(s) of %s (%d complete already), %dx%d on %s; ready in %.1f s",
                    frames.size(), files.animation.c_str(), int(frames.size()) - todo, job.width, job.height,
                    ctx.device_name().c_str(), std::chrono::duration<double>(Clock::now() - t0).count()));
@@ -418,62 +460,8 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
         st["raster_ms"] = ms_since(t);
         st["raster_gpu_ms"] = sf.raster.gpu_ms;
         st["mask_pixels"] = sf.mask_pixels;
-        if (chain && sf.mask_pixels > 0) {
-          DetailOptions dopt;
-          dopt.seamless = job.seamless;
-          t = Clock::now();
-          FrameChain::Result r = chain->run(sf.raster.colour, sf.mask, sf.align, dopt);
-          st["chain_ms"] = ms_since(t);  // crop to paste, one submit (two with Poisson's check) and one read-back
-          st["chain_gpu_ms"] = r.gpu_ms;
-          st["crop_gpu_ms"] = r.crop_gpu_ms;
-          st["searched_patches"] = r.detail.searched;
-          st["search_gpu_ms"] = r.detail.search_gpu_ms;
-          st["blend_gpu_ms"] = r.detail.blend_gpu_ms;
-          st["poisson_gpu_ms"] = r.detail.poisson_gpu_ms;
-          st["poisson_cycles"] = r.detail.poisson_iterations;
-          st["poisson_error_estimate"] = r.detail.poisson_error_estimate;
-          st["poisson_unknowns"] = r.detail.poisson_unknowns;
-          st["paste_gpu_ms"] = r.paste_gpu_ms;
-          st["submits"] = r.submits;
-          st["downloads"] = r.downloads;
-          fin->colour = std::move(r.frame);
-          fin->alpha = std::move(r.alpha);
-        } else if (warp && sf.mask_pixels > 0) {
-          t = Clock::now();
-          double gpu = 0;
-          const MouthWarp::Crop cropped = warp->crop(sf.raster.colour, sf.mask, sf.align, &gpu);
-          const Rgba8Image& crop = cropped.image;
-          const std::vector<uint8_t>& crop_mask = cropped.mask;
-          st["crop_ms"] = ms_since(t);
-          st["crop_gpu_ms"] = gpu;
-          DetailStats ds;
-          DetailOptions dopt;
-          dopt.seamless = job.seamless;
-          t = Clock::now();
-          const Rgba8Image detailed = det->run(crop, crop_mask, dopt, nullptr, &ds);
-          st["detail_ms"] = ms_since(t);
-          st["searched_patches"] = ds.searched;
-          st["search_ms"] = ds.search_ms;
-          st["search_gpu_ms"] = ds.search_gpu_ms;
-          st["blend_ms"] = ds.blend_ms;
-          st["blend_gpu_ms"] = ds.blend_gpu_ms;
-          st["poisson_ms"] = ds.poisson_ms;
-          st["poisson_gpu_ms"] = ds.poisson_gpu_ms;
-          st["poisson_cycles"] = ds.poisson_iterations;
-          st["poisson_error_estimate"] = ds.poisson_error_estimate;
-          st["poisson_unknowns"] = ds.poisson_unknowns;
-          t = Clock::now();
-          gpu = 0;
-          PasteResult pasted = warp->paste(sf.raster.colour, detailed, crop_mask, sf.align, &gpu);
-          st["paste_ms"] = ms_since(t);
-          st["paste_gpu_ms"] = gpu;
-          fin->colour = std::move(pasted.frame);
-          fin->alpha = std::move(pasted.alpha);
-        } else {
-          fin->colour = std::move(sf.raster.colour);
-          fin->alpha = sf.mask;
-          if (!job.detail) st["detail"] = false;
-        }
+        detail_frame(sf, chain.get(), host.get(), job.seamless, *fin);
+        if (!job.detail) st["detail"] = false;
         if (job.format == FrameFormat::Exr) {
           fin->ids = std::move(sf.raster.ids);
           fin->depth = std::move(sf.raster.depth);

@@ -6,6 +6,8 @@
 #pragma once
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <vector>
 
 namespace im::synth {
 
@@ -79,6 +81,23 @@ inline float fbm(float x, float y, uint64_t seed, int octaves = 4) {
     x *= 2.03f; y *= 2.03f; amp *= 0.5f;
   }
   return sum / norm;
+}
+
+// Deterministic noise bytes (xorshift64*), fast enough for 800 MB: random
+// databases and queries for the tests and the benchmarks.
+inline std::vector<uint8_t> noise_bytes(size_t bytes, uint64_t seed) {
+  std::vector<uint8_t> v(bytes);
+  uint64_t s = seed * 0x9E3779B97F4A7C15ull + 1;
+  size_t i = 0;
+  for (; i + 8 <= bytes; i += 8) {
+    s ^= s >> 12;
+    s ^= s << 25;
+    s ^= s >> 27;
+    const uint64_t r = s * 2685821657736338717ull;
+    std::memcpy(v.data() + i, &r, 8);
+  }
+  for (; i < bytes; ++i) v[i] = uint8_t(i * 131 + seed);
+  return v;
 }
 
 }  // namespace im::synth
