@@ -63,17 +63,8 @@ struct ScopedIsa {
   ~ScopedIsa() { unsetenv("IM_PATCH_SEARCH_ISA"); }
 };
 
-std::string describe(const NnfEntry& e) {
-  return "{" + std::to_string(e.col) + "," + std::to_string(e.row) + " -> img " + std::to_string(e.image) + " @" +
-         std::to_string(e.src_col) + "," + std::to_string(e.src_row) + " cost " + std::to_string(e.cost) + "}";
-}
-
 void expect_same(const std::vector<NnfEntry>& want, const std::vector<NnfEntry>& got, const std::string& what) {
-  ASSERT_EQ(want.size(), got.size()) << what;
-  int shown = 0;
-  for (size_t k = 0; k < want.size(); ++k)
-    if (!(want[k] == got[k]) && shown++ < 5)
-      ADD_FAILURE() << what << ": query " << k << " naive " << describe(want[k]) << " fast " << describe(got[k]);
+  test::expect_same_nnf(want, got, what);
 }
 
 // Naive once; fast for every path and thread count; all must equal naive.

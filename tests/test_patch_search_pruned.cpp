@@ -49,17 +49,8 @@ void fill_smooth(uint8_t* img, int w, int h, uint32_t seed, int noise = 2) {
       }
 }
 
-std::string describe(const NnfEntry& e) {
-  return "{" + std::to_string(e.col) + "," + std::to_string(e.row) + " -> img " + std::to_string(e.image) + " @" +
-         std::to_string(e.src_col) + "," + std::to_string(e.src_row) + " cost " + std::to_string(e.cost) + "}";
-}
-
 void expect_same(const std::vector<NnfEntry>& want, const std::vector<NnfEntry>& got, const std::string& what) {
-  ASSERT_EQ(want.size(), got.size()) << what;
-  int shown = 0;
-  for (size_t k = 0; k < want.size(); ++k)
-    if (!(want[k] == got[k]) && shown++ < 5)
-      ADD_FAILURE() << what << ": query " << k << " want " << describe(want[k]) << " pruned " << describe(got[k]);
+  test::expect_same_nnf(want, got, what);
 }
 
 // Guesses that are in range but wrong: another image, another position in the window.
@@ -226,7 +217,7 @@ TEST(PatchSearchPruned, SmoothGradientsPlantedMatch) {
   int exact = 0;
   for (const NnfEntry& e : want)
     if (e.col >= 1) {
-      EXPECT_EQ(e.cost, 0u) << describe(e);
+      EXPECT_EQ(e.cost, 0u) << test::describe(e);
       exact += e.cost == 0 && e.image == 17 && e.src_col == e.col - 1 && e.src_row == e.row;
     }
   EXPECT_GT(exact, int(queries.size()) / 2);

@@ -182,6 +182,22 @@ class VkTest : public ::testing::Test {
 // databases of the N = 4,096 tests.
 inline std::vector<uint8_t> noise(size_t bytes, uint64_t seed) { return synth::noise_bytes(bytes, seed); }
 
+// A nearest-neighbour field entry as text, for failure messages.
+inline std::string describe(const NnfEntry& e) {
+  return "{" + std::to_string(e.col) + "," + std::to_string(e.row) + " -> img " + std::to_string(e.image) + " @" +
+         std::to_string(e.src_col) + "," + std::to_string(e.src_row) + " cost " + std::to_string(e.cost) + "}";
+}
+
+// Two fields equal entry for entry (the first 5 differences reported).
+inline void expect_same_nnf(const std::vector<NnfEntry>& want, const std::vector<NnfEntry>& got,
+                            const std::string& what) {
+  ASSERT_EQ(want.size(), got.size()) << what;
+  int shown = 0;
+  for (size_t k = 0; k < want.size(); ++k)
+    if (!(want[k] == got[k]) && shown++ < 5)
+      ADD_FAILURE() << what << ": query " << k << " want " << describe(want[k]) << " got " << describe(got[k]);
+}
+
 // N RGBA8 images of W x H, one after another (a database in memory).
 struct Images {
   int width = 0, height = 0, count = 0;
