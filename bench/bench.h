@@ -49,10 +49,18 @@ struct Options {
   int reps = 3;
   bool quick = false;
   std::string device;
+  // patch-search: the pruned search's brute-force fallback fractions
+  // (PrunedOptions::dense_fraction, VkPatchSearch::use_bounds); < 0: defaults.
+  double dense_cpu = -1, dense_vk = -1;
 };
 
 // Each appends its result rows to `results`.
 void bench_patch_search(const Options& opt, nlohmann::json& results, double peak_gflops);
+// Issue 12: real queries (the synthetic speaker's rendered mouth crops in
+// `dataset`, generated when empty; the real-photo example in `example`,
+// built when empty or missing), brute force beside the pruned search.
+void bench_search_workloads(const Options& opt, nlohmann::json& results, double peak_gflops,
+                            const std::string& dataset, const std::string& example, int max_frames);
 void bench_poisson(const Options& opt, nlohmann::json& results);
 // Issue 3: make-dataset, db check, db pack, mouth database to the device.
 // `dir`: where to generate (empty: a temporary directory, removed after).

@@ -23,8 +23,21 @@ int main(int argc, char** argv) {
     s->add_option("--device", opt.device, "Vulkan device: name substring or index");
     s->add_flag("--quick", opt.quick, "Smaller sizes (smoke test)");
   };
-  auto* ps = app.add_subcommand("patch-search", "Exact 6x6 patch search: Vulkan vs CPU reference vs OpenCV matchTemplate");
+  auto* ps = app.add_subcommand("patch-search", "Exact 6x6 patch search: Vulkan vs CPU reference vs OpenCV matchTemplate "
+                                               "on random data, then brute force vs the pruned search on real queries");
   common(ps);
+  std::string ps_dataset, ps_example;
+  int ps_frames = 0;
+  bool ps_no_random = false, ps_no_real = false;
+  ps->add_option("--dataset", ps_dataset, "make-dataset directory of the speaker workload (default: generate the full one)");
+  ps->add_option("--example", ps_example, "innermouth example directory of the real-photo workload (default: build it)");
+  ps->add_option("--frames", ps_frames, "At most this many speaker frames (0: every frame that shows the mouth)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  ps->add_flag("--no-random", ps_no_random, "Skip the random-data table");
+  ps->add_flag("--no-real", ps_no_real, "Skip the real workloads");
+  ps->add_option("--dense-cpu", opt.dense_cpu, "Pruned CPU search: brute-force a query whose window exceeds this "
+                                               "fraction of its candidates (default 0.02; 1: never)");
+  ps->add_option("--dense-vk", opt.dense_vk, "Pruned Vulkan search: the same (default 0.02; 1: never)");
   auto* po = app.add_subcommand("poisson", "Poisson seamless transition of the 241x201 mouth region: Vulkan vs OpenCV seamlessClone");
   common(po);
   auto* ds = app.add_subcommand("dataset", "Synthetic dataset: make-dataset (full default), db check, db pack, and the "
@@ -84,7 +97,9 @@ int main(int argc, char** argv) {
     doc["machine"] = {{"fma_peak_gflops", peak}, {"threads", threads}, {"peak_isa", isa}};
     std::printf("machine: %d hardware threads, measured FP32 FMA peak %.1f GFLOP/s (%s)\n", threads, peak, isa.c_str());
     doc["results"] = nlohmann::json::array();
-    if (*ps) bench::bench_patch_search(opt, doc["results"], peak);
+    if (*ps && !ps_no_random) bench::bench_patch_search(opt, doc["results"], peak);
+    if (*ps && !ps_no_real)
+      bench::bench_search_workloads(opt, doc["results"], peak, ps_dataset, ps_example, ps_frames);
     if (*po) bench::bench_poisson(opt, doc["results"]);
     if (*ds) bench::bench_dataset(opt, doc["results"], ds_dir);
     if (*pl) bench::bench_plan(opt, doc["results"]);

@@ -5,13 +5,17 @@
 // as multiply-add) and the fraction of the measured FMA peak.
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 
 #include "bench.h"
 #include "detail/grid.h"
 #include "detail/patch_search.h"
+#include "detail/patch_search_pruned.h"
 #include "detail/patch_search_vk.h"
+#include "pipeline/search_workloads.h"
+#include "synth/dataset.h"
 #include "vk/context.h"
 
 namespace im::bench {
@@ -86,7 +90,114 @@ void print(const nlohmann::json& r, const char* extra = "") {
   std::fflush(stdout);
 }
 
+// One real workload: every frame searched by brute force and by the pruned
+// search (with the previous frame's field as its guess), CPU and Vulkan,
+// frame by frame alternating, results compared on every frame.
+void bench_workload(const Options& opt, vk::Context& ctx, const pipeline::SearchWorkload& w, nlohmann::json& results,
+                    double peak) {
+  const MouthDbView v = view(w.db);
+  const Grid g = Grid::for_size(v.width, v.height);
+  auto t0 = Clock::now();
+  PrunedOptions po;
+  if (opt.dense_cpu >= 0) po.dense_fraction = opt.dense_cpu;
+  const PrunedPatchSearch pruned(v, po);
+  const double build_ms = ms_since(t0);
+  const CpuPatchSearch cpu(v);
+  VkPatchSearch gpu(ctx, v);
+  gpu.use_bounds(pruned.bounds(), opt.dense_vk >= 0 ? opt.dense_vk : kVkDenseFraction);
+  size_t queries = 0;
+  double cands = 0;
+  for (const pipeline::SearchFrame& f : w.frames) queries += f.queries.size(), cands += candidates(g, f.queries, v.count);
+  const double q_per_frame = double(queries) / double(w.frames.size());
+  std::printf("  %s, %zu frames, %.0f queries a frame (bound table: %.1f MB, built in %.0f ms)\n", w.name.c_str(),
+              w.frames.size(), q_per_frame, pruned.bound_bytes() / 1e6, build_ms);
+  gpu.search(w.frames[0].crop.px.data(), w.frames[0].queries);  // warm-up (JIT compiles)
+  gpu.set_exhaustive(true);
+  gpu.search(w.frames[0].crop.px.data(), w.frames[0].queries);
+  std::vector<double> bf_ms, pr_ms, vk_ms, vkp_ms;  // per frame
+  double bf_total = 0, pr_total = 0, vk_total = 0, vkp_total = 0;
+  PrunedStats st, vst;
+  for (int r = 0; r < opt.reps; ++r) {
+    std::vector<NnfEntry> prev;
+    gpu.forget_previous();
+    for (const pipeline::SearchFrame& f : w.frames) {
+      auto t = Clock::now();
+      const auto want = cpu.search(f.crop.px.data(), f.queries);
+      bf_ms.push_back(ms_since(t));
+      t = Clock::now();
+      auto got = pruned.search(f.crop.px.data(), f.queries, prev.empty() ? nullptr : &prev, r == 0 ? &st : nullptr);
+      pr_ms.push_back(ms_since(t));
+      t = Clock::now();
+      gpu.set_exhaustive(true);
+      const auto vgot = gpu.search(f.crop.px.data(), f.queries);
+      vk_ms.push_back(ms_since(t));
+      t = Clock::now();
+      gpu.set_exhaustive(false);
+      VkSearchTiming vt;
+      const auto vpgot = gpu.search(f.crop.px.data(), f.queries, &vt);
+      vkp_ms.push_back(ms_since(t));
+      if (r == 0) {
+        vst.candidates += vt.candidates, vst.evaluated += vt.evaluated, vst.dense_queries += vt.dense_queries;
+        vst.queries += f.queries.size();
+        vkp_total += vkp_ms.back();
+      }
+      if (!(got == want) || !(vgot == want) || !(vpgot == want))
+        throw std::runtime_error("patch-search: " + w.name + " frame " + std::to_string(f.frame) +
+                                 ": pruned, Vulkan and brute-force results differ");
+      if (r == 0) bf_total += bf_ms.back(), pr_total += pr_ms.back(), vk_total += vk_ms.back();
+      prev = std::move(got);
+    }
+  }
+  auto emit = [&](const char* impl, const char* device, const std::vector<double>& ms, double total, double brute_total,
+                  const PrunedStats* s) {
+    nlohmann::json j = row(impl, device, v.count, size_t(q_per_frame + 0.5), cands / double(w.frames.size()),
+                           median(ms), peak);
+    j["workload"] = w.name;
+    j["frames"] = w.frames.size();
+    // Effective candidates/s over the whole sequence (first round).
+    j["candidates_per_s_total"] = cands / (total * 1e-3);
+    char extra[160] = "";
+    if (s != nullptr) {
+      j["evaluated_fraction"] = s->fraction();
+      j["dense_queries_fraction"] = double(s->dense_queries) / double(std::max<uint64_t>(1, s->queries));
+      j["vs_brute_force_total"] = brute_total / total;
+      std::snprintf(extra, sizeof extra, "  (%.4f evaluated, %.1f %% queries brute-forced, %.2fx brute force)",
+                    s->fraction(), 100.0 * double(s->dense_queries) / double(std::max<uint64_t>(1, s->queries)),
+                    brute_total / total);
+    }
+    print(j, extra);
+    if (s != nullptr && s->scanned) std::printf("      scanned %.4f of candidates\n", double(s->scanned) / double(s->candidates));
+    results.push_back(j);
+  };
+  emit("vulkan", ctx.device_name().c_str(), vk_ms, vk_total, 0, nullptr);
+  emit("vulkan-pruned", ctx.device_name().c_str(), vkp_ms, vkp_total, vk_total, &vst);
+  emit("cpu", "CPU reference", bf_ms, bf_total, 0, nullptr);
+  emit("cpu-pruned", "CPU pruned", pr_ms, pr_total, bf_total, &st);
+}
+
 }  // namespace
+
+void bench_search_workloads(const Options& opt, nlohmann::json& results, double peak, const std::string& dataset,
+                            const std::string& example, int max_frames) {
+  vk::ContextOptions co;
+  co.device = opt.device;
+  vk::Context ctx(co);
+  const ScratchDir scratch("search");
+  std::filesystem::path ds = dataset;
+  if (ds.empty()) {
+    synth::DatasetOptions o;
+    o.out = scratch.path() / "ds";
+    if (opt.quick) o.mouth_images = 200;
+    std::printf("patch-search: generating the synthetic speaker (N = %d) ...\n", o.mouth_images);
+    synth::make_dataset(o);
+    ds = o.out;
+  }
+  std::printf("patch-search on real queries (Vulkan device: %s):\n", ctx.device_name().c_str());
+  const pipeline::SearchWorkload sp = pipeline::speaker_workload(ctx, ds, 1280, 720, opt.quick ? 4 : max_frames);
+  bench_workload(opt, ctx, sp, results, peak);
+  const std::filesystem::path ex = example.empty() ? scratch.path() / "example" : std::filesystem::path(example);
+  bench_workload(opt, ctx, pipeline::example_workload(ex), results, peak);
+}
 
 void bench_patch_search(const Options& opt, nlohmann::json& results, double peak) {
   const int W = 241, H = 201;
@@ -104,6 +215,7 @@ void bench_patch_search(const Options& opt, nlohmann::json& results, double peak
     MouthDbView v{W, H, n, db.data()};
     VkPatchSearch gpu(ctx, v);
     CpuPatchSearch cpu(v);
+    PrunedPatchSearch pruned(v);
     // OpenCV works on BGR Mats; converted once, outside the timing.
     std::vector<cv::Mat> mats(n);
     for (int i = 0; i < n; ++i) {
@@ -133,7 +245,7 @@ void bench_patch_search(const Options& opt, nlohmann::json& results, double peak
       rv["gpu_ms"] = median(gpu_ms);
       rv["wall_ms"] = median(wall_ms);
       rv["candidates_per_s_gpu_time"] = cands / (median(gpu_ms) * 1e-3);
-      char extra[96];
+      char extra[128];
       std::snprintf(extra, sizeof extra, "  (GPU timestamps %.1f ms: %.3g cand/s)", median(gpu_ms),
                     rv["candidates_per_s_gpu_time"].get<double>());
       print(rv, extra);
@@ -141,6 +253,26 @@ void bench_patch_search(const Options& opt, nlohmann::json& results, double peak
       auto rc = row("cpu", "CPU reference", n, qs.size(), cands, median(cpu_ms), peak);
       print(rc);
       results.push_back(rc);
+      // The pruned search on the same random work: its worst case (the
+      // bounds prune nothing; most queries fall back to brute force).
+      {
+        std::vector<double> pr_ms;
+        PrunedStats st;
+        for (int r = 0; r < opt.reps; ++r) {
+          auto t0 = Clock::now();
+          auto c = pruned.search(query.data(), qs, nullptr, r == 0 ? &st : nullptr);
+          pr_ms.push_back(ms_since(t0));
+          if (r == 0 && !(c == ref)) throw std::runtime_error("patch-search: pruned and brute-force results differ");
+        }
+        auto rp = row("cpu-pruned", "CPU pruned", n, qs.size(), cands, median(pr_ms), peak);
+        rp["evaluated_fraction"] = st.fraction();
+        rp["dense_queries"] = st.dense_queries;
+        rp["vs_brute_force"] = median(cpu_ms) / median(pr_ms);
+        std::snprintf(extra, sizeof extra, "  (%.3f evaluated, %.2fx brute force)", st.fraction(),
+                      median(cpu_ms) / median(pr_ms));
+        print(rp, extra);
+        results.push_back(rp);
+      }
 
       // OpenCV: matchTemplate of each query patch over its 18x18 window in
       // every image (169 positions computed, the 25 grid ones used), on a

@@ -7,11 +7,14 @@ layout(std430, binding = 0) readonly buffer Partial { uvec2 partial[]; };
 layout(std430, binding = 1) readonly buffer Queries { ivec2 queries[]; };
 // out[q] = (image, src_col, src_row, cost)
 layout(std430, binding = 2) writeonly buffer Out { ivec4 result[]; };
-layout(push_constant) uniform PC { int n_queries; int slots_total; int pad0; int pad1; } pc;
+// With use_flags: only the queries the pruned kernel left (flags[q].x != 0).
+layout(std430, binding = 3) readonly buffer Flags { uvec2 flags[]; };
+layout(push_constant) uniform PC { int n_queries; int slots_total; int use_flags; int pad1; } pc;
 
 void main() {
   int qi = int(gl_GlobalInvocationID.x);
   if (qi >= pc.n_queries) return;
+  if (pc.use_flags != 0 && flags[qi].x == 0u) return;
   uvec2 best = uvec2(0xffffffffu);
   for (int s = 0; s < pc.slots_total; ++s) {
     uvec2 p = partial[qi * pc.slots_total + s];

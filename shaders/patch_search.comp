@@ -20,6 +20,9 @@ struct Run { int col0; int row; int q[PS_RUN]; };  // q[k]: query index of patch
 layout(std430, binding = 3) readonly buffer Runs { Run runs[]; };
 // best per (query, slot): x = cost, y = image << 5 | (a * 5 + b); 0xffffffff when none.
 layout(std430, binding = 4) writeonly buffer Partial { uvec2 partial[]; };
+// With use_flags: per query (dense, ...) from the pruned kernel; a run none of
+// whose queries is dense has nothing to do here.
+layout(std430, binding = 5) readonly buffer Flags { uvec2 flags[]; };
 layout(push_constant) uniform PC { PS_PC_FIELDS } pc;
 
 #define WX (3 * PS_RUN + 15)            // window width in pixels
@@ -33,6 +36,12 @@ void main() {
   // so the same images' rows stay in cache across the runs.
   int slot = int(gl_WorkGroupID.y) * PS_LOCAL_X + int(gl_LocalInvocationID.x);
   Run run = runs[pc.run_offset + int(gl_WorkGroupID.x)];
+  if (pc.use_flags != 0) {
+    bool any = false;
+    [[unroll]] for (int k = 0; k < PS_RUN; ++k)
+      if (run.q[k] >= 0 && flags[run.q[k]].x != 0u) any = true;
+    if (!any) return;
+  }
   int first = slot * pc.images_per_slot;
   int W = pc.width;
 

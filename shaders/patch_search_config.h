@@ -39,6 +39,14 @@
   int width; int height; int cols; int rows; \
   int chunk_images; int chunk_first_image; int images_per_slot; int slots_total; \
   int chunk_first_slot; int n_runs; int run_offset; int pitch; \
-  int image_stride; int norm_pitch; int norm_stride; int pad2;
+  int image_stride; int norm_pitch; int norm_stride; int use_flags;
+
+// The pruned search (shaders/patch_prune.comp): at most this many window
+// entries a query walks (else it is left to the brute-force kernel), far
+// below lavapipe's silent 65,535-iteration loop cut (the walk, the binary
+// searches and the guesses together stay under 50,000).
+#define PS_PRUNE_MAX_WINDOW 48000
+// Database chunks the pruned kernel can read (one texel-buffer view each).
+#define PS_PRUNE_MAX_CHUNKS 4
 
 #endif

@@ -17,6 +17,7 @@
 #include "detail/grid.h"
 #include "detail/patch_search.h"
 #include "detail/patch_search_pruned.h"
+#include "detail/patch_search_vk.h"
 #include "mouthdb/mouth_db.h"
 #include "test_support.h"
 
@@ -84,13 +85,27 @@ std::vector<NnfEntry> garbage_guesses(const std::vector<NnfEntry>& want, int cou
   return g;
 }
 
-// Runs the pruned search without and with guesses (correct, wrong, garbage);
-// all must equal `want`. Returns the stats of the run without guesses.
+bool unique_positions(const std::vector<PatchPos>& q) {
+  std::vector<std::pair<int, int>> v;
+  for (const PatchPos& p : q) v.emplace_back(p.row, p.col);
+  std::sort(v.begin(), v.end());
+  return std::adjacent_find(v.begin(), v.end()) == v.end();
+}
+
+// The pruned search against `want`: on the CPU walking every query (no
+// brute-force fallback) and with the default fallback, each without a
+// previous field and with a correct, a wrong, a garbage and an empty one;
+// then the Vulkan kernel (walking every query, then its default), without
+// and with the device's previous field, whose counts must equal the CPU's
+// walk given the same previous field (the kernel runs the same steps).
+// Returns the stats of the CPU walk without a previous field.
 PrunedStats check_pruned(const MouthDbView& db, const uint8_t* query, const std::vector<PatchPos>& queries,
-                         const std::vector<NnfEntry>& want, const std::string& what) {
-  const PrunedPatchSearch pruned(db);
+                         const std::vector<NnfEntry>& want, const std::string& what, bool vulkan = true) {
+  PrunedOptions walk_all;
+  walk_all.dense_fraction = 1.0;
+  const PrunedPatchSearch all(db, walk_all);
   PrunedStats st;
-  expect_same(want, pruned.search(query, queries, nullptr, &st), what + " no guess");
+  expect_same(want, all.search(query, queries, nullptr, &st), what + " walk every query");
   EXPECT_EQ(st.candidates, [&] {
     const Grid g = Grid::for_size(db.width, db.height);
     uint64_t n = 0;
@@ -99,20 +114,61 @@ PrunedStats check_pruned(const MouthDbView& db, const uint8_t* query, const std:
            uint64_t(std::min(g.cols - 1, q.col + 2) - std::max(0, q.col - 2) + 1) * uint64_t(db.count);
     return n;
   }()) << what;
-  EXPECT_LE(st.evaluated, st.candidates + 11 * queries.size()) << what;
-  expect_same(want, pruned.search(query, queries, &want), what + " correct guess");
+  EXPECT_EQ(st.dense_queries, 0u) << what;
+  EXPECT_LE(st.evaluated, st.candidates + 13 * queries.size()) << what;
   const auto wrong = wrong_guesses(want, db.count, 7);
-  expect_same(want, pruned.search(query, queries, &wrong), what + " wrong guess");
   const auto garbage = garbage_guesses(want, db.count);
-  expect_same(want, pruned.search(query, queries, &garbage), what + " garbage guess");
   const std::vector<NnfEntry> empty;
-  expect_same(want, pruned.search(query, queries, &empty), what + " empty guess");
+  PrunedStats st_prev;
+  expect_same(want, all.search(query, queries, &want, &st_prev), what + " walk, correct previous");
+  expect_same(want, all.search(query, queries, &wrong), what + " walk, wrong previous");
+  expect_same(want, all.search(query, queries, &garbage), what + " walk, garbage previous");
+  expect_same(want, all.search(query, queries, &empty), what + " walk, empty previous");
+  // The default: queries whose window is wide go to brute force.
+  const PrunedPatchSearch pruned(db);
+  PrunedStats sd;
+  expect_same(want, pruned.search(query, queries, nullptr, &sd), what + " default");
+  expect_same(want, pruned.search(query, queries, &want), what + " default, correct previous");
+  expect_same(want, pruned.search(query, queries, &garbage), what + " default, garbage previous");
+  EXPECT_EQ(sd.candidates, st.candidates) << what;
+
+  if (!vulkan) return st;
+  // Vulkan, the same bound table.
+  VkPatchSearch gpu(test::ctx(), db);
+  const bool same_counts = unique_positions(queries);  // the device searches each position once
+  for (double dense : {1.0, kVkDenseFraction}) {
+    gpu.use_bounds(all.bounds(), dense);
+    PrunedOptions o;
+    o.dense_fraction = dense;
+    const PrunedPatchSearch cpu(db, all.bounds().clone(), o);
+    const std::string w = what + " Vulkan (dense " + std::to_string(dense) + ")";
+    VkSearchTiming t0, t1;
+    expect_same(want, gpu.search(query, queries, &t0), w + " no previous");
+    expect_same(want, gpu.search(query, queries, &t1), w + " previous field");  // field: the call before
+    gpu.set_exhaustive(true);
+    VkSearchTiming tb;
+    expect_same(want, gpu.search(query, queries, &tb), w + " exhaustive");
+    EXPECT_FALSE(tb.pruned) << w;
+    gpu.set_exhaustive(false);
+    gpu.forget_previous();
+    EXPECT_TRUE(t0.pruned && t1.pruned) << w;
+    if (same_counts) {
+      PrunedStats c0, c1;
+      cpu.search(query, queries, nullptr, &c0);
+      cpu.search(query, queries, &want, &c1);
+      EXPECT_EQ(t0.candidates, c0.candidates) << w;
+      EXPECT_EQ(t0.evaluated, c0.evaluated) << w << ": exact costs, no previous";
+      EXPECT_EQ(t0.dense_queries, c0.dense_queries) << w;
+      EXPECT_EQ(t1.evaluated, c1.evaluated) << w << ": exact costs, previous field";
+      EXPECT_EQ(t1.dense_queries, c1.dense_queries) << w;
+    }
+  }
   return st;
 }
 
 PrunedStats check_naive(const MouthDbView& db, const uint8_t* query, const std::vector<PatchPos>& queries,
-                        const std::string& what) {
-  return check_pruned(db, query, queries, patch_search_naive(db, query, queries), what);
+                        const std::string& what, bool vulkan = true) {
+  return check_pruned(db, query, queries, patch_search_naive(db, query, queries), what, vulkan);
 }
 
 double fraction(const PrunedStats& s) { return double(s.evaluated) / double(std::max<uint64_t>(1, s.candidates)); }
@@ -140,7 +196,8 @@ TEST(PatchSearchPruned, AwkwardSizesAndQueryOrder) {
     auto queries = test::all_patches(Grid::for_size(s[0], s[1]));
     std::reverse(queries.begin(), queries.end());
     queries.push_back(queries.front());  // a repeat
-    check_naive(db.view(), q.data(), queries, std::to_string(s[0]) + "x" + std::to_string(s[1]));
+    // Vulkan on every other size (each builds its pipelines: seconds on lavapipe).
+    check_naive(db.view(), q.data(), queries, std::to_string(s[0]) + "x" + std::to_string(s[1]), seed % 4 == 2);
   }
 }
 
@@ -158,7 +215,7 @@ TEST(PatchSearchPruned, ConstantImagesTieRule) {
       EXPECT_EQ(e.src_row, std::max(0, e.row - 2));
       EXPECT_EQ(e.src_col, std::max(0, e.col - 2));
     }
-    check_pruned(db.view(), q.data(), queries, want, "constant " + std::to_string(v));
+    check_pruned(db.view(), q.data(), queries, want, "constant " + std::to_string(v), v == 40 || v == 60);
   }
   // All images identical and flat, query identical: everything ties at 0.
   Images same(19, 19, 6);
@@ -185,7 +242,8 @@ TEST(PatchSearchPruned, PeriodicImagesManyTies) {
         p[0] = uint8_t(v), p[1] = uint8_t(i < 4 ? v : 255 - v), p[2] = uint8_t(v / 2), p[3] = 255;
       }
   const auto queries = test::all_patches(Grid::for_size(w, h));
-  for (int k = 0; k < n; ++k) check_naive(db.view(), db.image(k), queries, "periodic query = image " + std::to_string(k));
+  for (int k = 0; k < n; ++k)
+    check_naive(db.view(), db.image(k), queries, "periodic query = image " + std::to_string(k), k == 2 || k == 7);
   std::vector<uint8_t> q(db.bytes());
   fill_random(q.data(), q.size(), 99);
   check_naive(db.view(), q.data(), queries, "periodic, random query");
@@ -223,7 +281,7 @@ TEST(PatchSearchPruned, SmoothGradientsPlantedMatch) {
   EXPECT_GT(exact, int(queries.size()) / 2);
   const auto st = check_pruned(db.view(), q.data(), queries, want, "gradients");
   std::printf("gradients 61x52 N=24, planted match: evaluated %.4f of candidates\n", fraction(st));
-  EXPECT_LT(fraction(st), 0.1);
+  EXPECT_LT(fraction(st), 0.1);  // the walk, no fallback
 
   // Smooth waves, query an unseen smooth image.
   Images sm(61, 52, 30);
@@ -232,7 +290,7 @@ TEST(PatchSearchPruned, SmoothGradientsPlantedMatch) {
   fill_smooth(q2.data(), 61, 52, 5000);
   const auto st2 = check_naive(sm.view(), q2.data(), queries, "smooth");
   std::printf("smooth 61x52 N=30, unseen query: evaluated %.4f of candidates\n", fraction(st2));
-  EXPECT_LT(fraction(st2), 0.25);
+  EXPECT_LT(fraction(st2), 0.25);  // the walk, no fallback
 }
 
 TEST(PatchSearchPruned, FullSize241x201N200MouthQueries) {
@@ -253,7 +311,7 @@ TEST(PatchSearchPruned, FullSize241x201N200MouthQueries) {
   const auto st = check_pruned(db.view(), q.data(), queries, want, "241x201 N=200 mouth");
   std::printf("241x201 N=200 smooth, %zu mouth queries: evaluated %.4f of candidates\n", queries.size(),
               fraction(st));
-  EXPECT_LT(fraction(st), 0.1);
+  EXPECT_LT(fraction(st), 0.1);  // the walk, no fallback
   // The same with a random (unstructured) database part: still exact.
   Images rnd(w, h, 20);
   fill_random(rnd.rgba.data(), rnd.rgba.size(), 4242);
@@ -290,7 +348,7 @@ TEST(PatchSearchPruned, PreviousFrameGuessAndStats) {
 TEST(PatchSearchPruned, BoundBytesAndBadInput) {
   Images db(241, 201, 3);
   const PrunedPatchSearch p(db.view());
-  EXPECT_EQ(p.bound_bytes(), size_t(80) * 67 * 3 * 2 * 16);  // padded to 16 images
+  EXPECT_EQ(p.bound_bytes(), size_t(79) * 66 * 3 * 4 + size_t(80) * 67 * 3 * 4);  // order + cells, 4 bytes each
   EXPECT_THROW(PrunedPatchSearch(MouthDbView{5, 10, 1, db.rgba.data()}), std::invalid_argument);
   EXPECT_THROW(PrunedPatchSearch(MouthDbView{10, 10, -1, db.rgba.data()}), std::invalid_argument);
   EXPECT_THROW(PrunedPatchSearch(MouthDbView{10, 10, 1, nullptr}), std::invalid_argument);

@@ -25,31 +25,7 @@ using im::test::slurp;
 
 namespace {
 
-// One synthetic dataset for every test process of this build (made once,
-// beside the binary; make-dataset renames it into place whole, so a process
-// that loses the race to make it just uses the winner's).
-const fs::path& dataset() {
-  static const fs::path dir = [] {
-    const fs::path cli(INNERMOUTH_CLI);
-    const auto stamp = fs::last_write_time(cli).time_since_epoch().count();
-    const fs::path root = cli.parent_path() / "test-data";
-    const fs::path d = root / ("render-ds-" + std::to_string(stamp));
-    std::error_code ec;
-    if (!fs::is_directory(d, ec)) {
-      fs::create_directories(root, ec);
-      for (const auto& e : fs::directory_iterator(root, ec))  // older builds' datasets
-        if (e.path().filename().string().rfind("render-ds-", 0) == 0 && e.path() != d &&
-            e.path().filename().string().find(".partial") == std::string::npos)
-          fs::remove_all(e.path(), ec);
-      std::string out;
-      im::test::run_shell(std::string(INNERMOUTH_CLI) + " make-dataset -q --out \"" + d.string() +
-                              "\" --mouth-images 40 --subjects 1 --threads 1",
-                          out);
-    }
-    return d;
-  }();
-  return dir;
-}
+const fs::path& dataset() { return im::test::render_dataset(); }
 
 // `render --dataset D` with `args`, into `out`.
 im::test::CliResult render(const std::string& args, const fs::path& out, const fs::path& scratch) {

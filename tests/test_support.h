@@ -166,6 +166,11 @@ inline std::string png_declaring(uint32_t w, uint32_t h) {
 
 // The process-wide context, created on first use with Validation::Required.
 vk::Context& ctx();
+// One synthetic dataset (make-dataset, 40 mouth images, 1 subject) for every
+// test process of this build, made once beside the binary in test-data/
+// (make-dataset renames it into place whole, so a process that loses the
+// race to make it uses the winner's).
+const std::filesystem::path& render_dataset();
 
 class VkTest : public ::testing::Test {
  protected:

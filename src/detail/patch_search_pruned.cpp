@@ -1,106 +1,108 @@
 // Exact patch search by successive elimination; the bounds, their exactness
-// and their memory cost are described in patch_search_pruned.h.
+// and the scan order are described in patch_search_pruned.h.
 #include "detail/patch_search_pruned.h"
 
 #include <algorithm>
+#include <atomic>
+#include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
+
+#include "detail/patch_search.h"
+#include "patch_search_config.h"  // PS_PRUNE_MAX_WINDOW: the same rule as the Vulkan kernel
 
 namespace im {
 
 namespace {
 
-constexpr int kLanePad = 16;           // image count padded to this
-constexpr int kCellTerms = 12;         // 4 cells x 3 channels
-constexpr int kWinSide = 2 * kRadius + 1;
-constexpr int kSampleImages = 8;       // co-located guesses spread over the database
-static_assert(kStride == 3 && kPatch == 2 * kStride, "the cell bound needs 6 x 6 patches at stride 3");
-
-// key[i] = sum over the 12 (cell, channel) terms of (q[k] - s[k][i])^2, for i in [0, n).
-#define IM_KEYS_BODY                                                     \
-  int32_t qk[kCellTerms];                                                \
-  const int16_t* sk[kCellTerms];                                         \
-  for (int k = 0; k < kCellTerms; ++k) qk[k] = q[k], sk[k] = s[k];       \
-  for (int i = 0; i < n; ++i) {                                          \
-    int32_t acc = 0;                                                     \
-    for (int k = 0; k < kCellTerms; ++k) {                               \
-      const int32_t d = qk[k] - int32_t(sk[k][i]);                       \
-      acc += d * d;                                                      \
-    }                                                                    \
-    out[i] = acc;                                                        \
-  }
-
-using KeysFn = void (*)(const int16_t* const* s, const int32_t* q, int n, int32_t* __restrict out);
-
-void keys_default(const int16_t* const* s, const int32_t* q, int n, int32_t* __restrict out) { IM_KEYS_BODY }
-
-#if defined(__x86_64__) || defined(__i386__)
-__attribute__((target("avx2"))) void keys_avx2(const int16_t* const* s, const int32_t* q, int n,
-                                               int32_t* __restrict out) {
-  IM_KEYS_BODY
-}
-__attribute__((target("avx512f,avx512bw"))) void keys_avx512(const int16_t* const* s, const int32_t* q, int n,
-                                                             int32_t* __restrict out) {
-  IM_KEYS_BODY
-}
-#endif
-#undef IM_KEYS_BODY
-
-KeysFn pick_keys() {
-#if defined(__x86_64__) || defined(__i386__)
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512bw")) return keys_avx512;
-  if (__builtin_cpu_supports("avx2")) return keys_avx2;
-#endif
-  return keys_default;
-}
+constexpr int kSampleImages = 8;  // co-located guesses spread over the database
 
 // Best so far, compared on (cost, image, row, col): the tie rule of method.md.
 struct Best {
   uint32_t cost = UINT32_MAX;
   int32_t image = -1, row = -1, col = -1;
-  bool offer(uint32_t c, int32_t i, int32_t r, int32_t cc) {
-    const bool take = c < cost || (c == cost && (i < image || (i == image && (r < row || (r == row && cc < col)))));
-    if (take) cost = c, image = i, row = r, col = cc;
-    return take;
+  bool before(int32_t i, int32_t r, int32_t c) const {  // (i, r, c) precedes the best's index
+    return i < image || (i == image && (r < row || (r == row && c < col)));
   }
+  void offer(uint32_t cst, int32_t i, int32_t r, int32_t c) {
+    if (cst < cost || (cst == cost && before(i, r, c))) cost = cst, image = i, row = r, col = c;
+  }
+};
+
+// One query patch: 6 rows of 24 bytes (RGBA, alpha zeroed) and its sums.
+struct QueryPatch {
+  alignas(32) uint8_t px[kPatch][kPatch * 4];
+  int32_t cell[12];  // [k * 3 + ch]: cell k = (dx / 3) + 2 (dy / 3)
+  int32_t t;
+};
+
+// Largest h with h * h <= v.
+int64_t isqrt(uint64_t v) {
+  uint64_t h = uint64_t(std::sqrt(double(v)));
+  while (h * h > v) --h;
+  while ((h + 1) * (h + 1) <= v) ++h;
+  return int64_t(h);
+}
+
+// Exact SSD of the query patch against the database patch at `p` (its top
+// left pixel, rows `pitch` bytes apart); stops (returning some value >
+// limit) once a row's partial sum exceeds limit.
+inline uint32_t ssd(const QueryPatch& q, const uint8_t* p, size_t pitch, uint32_t limit) {
+  uint32_t sum = 0;
+  for (int dy = 0; dy < kPatch; ++dy, p += pitch) {
+    const uint8_t* qr = q.px[dy];
+    uint32_t row = 0;
+    for (int k = 0; k < kPatch * 4; ++k) {
+      const int32_t d = int32_t(qr[k]) - int32_t((k & 3) == 3 ? qr[k] : p[k]);  // alpha ignored
+      row += uint32_t(d * d);
+    }
+    sum += row;
+    if (sum > limit) return sum;
+  }
+  return sum;
+}
+
+inline void prefetch_patch(const uint8_t* p, size_t pitch) {
+  for (int dy = 0; dy < kPatch; ++dy, p += pitch) {
+    __builtin_prefetch(p);
+    __builtin_prefetch(p + kPatch * 4 - 1);  // a row of 24 bytes may cross a cache line
+  }
+}
+
+constexpr int kBatch = 16;  // candidates listed before they are costed
+struct Pending {
+  int32_t i;
+  int64_t dt2, key;
 };
 
 }  // namespace
 
-PrunedPatchSearch::PrunedPatchSearch(const MouthDbView& db) : db_(db) {
+PrunedPatchSearch::PrunedPatchSearch(const MouthDbView& db, PrunedOptions opt)
+    : PrunedPatchSearch(db, PatchBounds::compute(db, opt.threads), opt) {}
+
+PrunedPatchSearch::PrunedPatchSearch(const MouthDbView& db, PatchBounds bounds, PrunedOptions opt)
+    : db_(db), opt_(opt), bounds_(std::move(bounds)) {
   if (db.width < kPatch || db.height < kPatch)
     throw std::invalid_argument("PrunedPatchSearch: image " + std::to_string(db.width) + "x" +
                                 std::to_string(db.height) + " is smaller than one 6x6 patch");
   if (db.count < 0) throw std::invalid_argument("PrunedPatchSearch: negative image count");
   if (db.count > 0 && db.rgba == nullptr) throw std::invalid_argument("PrunedPatchSearch: no image data");
+  if (bounds_.count() != db.count || bounds_.grid().width != db.width || bounds_.grid().height != db.height)
+    throw std::invalid_argument("PrunedPatchSearch: the bound table is not the database's");
   grid_ = Grid::for_size(db.width, db.height);
-  cells_x_ = grid_.cols + 1;
-  cells_y_ = grid_.rows + 1;
-  npad_ = (db.count + kLanePad - 1) / kLanePad * kLanePad;
-  sums_.assign(size_t(cells_x_) * size_t(cells_y_) * 3 * size_t(npad_), 0);
-  const int W = db.width;
-  for (int i = 0; i < db.count; ++i) {
-    const uint8_t* img = db.image(i);
-    for (int cy = 0; cy < cells_y_; ++cy)
-      for (int cx = 0; cx < cells_x_; ++cx) {
-        int32_t s[3] = {0, 0, 0};
-        for (int dy = 0; dy < kStride; ++dy) {
-          const uint8_t* p = img + (size_t(kStride * cy + dy) * size_t(W) + size_t(kStride * cx)) * 4;
-          for (int dx = 0; dx < kStride; ++dx, p += 4) s[0] += p[0], s[1] += p[1], s[2] += p[2];
-        }
-        const size_t base = (size_t(cy) * size_t(cells_x_) + size_t(cx)) * 3;
-        for (int ch = 0; ch < 3; ++ch) sums_[(base + size_t(ch)) * size_t(npad_) + size_t(i)] = int16_t(s[ch]);
-      }
-  }
+  if (opt_.dense_fraction < 1.0 && db.count > 0) dense_ = std::make_unique<CpuPatchSearch>(db, opt.threads);
 }
 
-size_t PrunedPatchSearch::bound_bytes() const { return sums_.size() * sizeof(int16_t); }
+PrunedPatchSearch::~PrunedPatchSearch() = default;
+PrunedPatchSearch::PrunedPatchSearch(PrunedPatchSearch&&) noexcept = default;
+PrunedPatchSearch& PrunedPatchSearch::operator=(PrunedPatchSearch&&) noexcept = default;
 
 std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std::vector<PatchPos>& queries,
-                                                const std::vector<NnfEntry>* guess, PrunedStats* stats) const {
+                                                const std::vector<NnfEntry>* previous, PrunedStats* stats) const {
   const Grid& g = grid_;
   const int W = db_.width, N = db_.count;
   if (N <= 0) throw std::invalid_argument("PrunedPatchSearch::search: the database has no images");
@@ -111,146 +113,198 @@ std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std:
       throw std::invalid_argument("PrunedPatchSearch::search: query patch (" + std::to_string(qp.col) + ", " +
                                   std::to_string(qp.row) + ") is outside the " + std::to_string(g.cols) + "x" +
                                   std::to_string(g.rows) + " grid");
-  static const KeysFn keys_fn = pick_keys();
+  const size_t pitch = size_t(W) * 4;
+  // The dense rule in integers, as the Vulkan kernel has it.
+  const uint64_t dense_q10 = uint64_t(std::clamp(opt_.dense_fraction, 0.0, 64.0) * 1024.0 + 0.5);
+
+  // The previous field by grid position.
+  std::vector<int32_t> prev_at;
+  if (previous != nullptr && !previous->empty()) {
+    prev_at.assign(size_t(g.cols) * size_t(g.rows), -1);
+    for (size_t k = 0; k < previous->size(); ++k) {
+      const NnfEntry& e = (*previous)[k];
+      if (e.col >= 0 && e.col < g.cols && e.row >= 0 && e.row < g.rows)
+        prev_at[size_t(e.row) * size_t(g.cols) + size_t(e.col)] = int32_t(k);
+    }
+  }
+
+  // Chunks: runs of queries on one grid row (any query order is accepted;
+  // a chunk is cut wherever the row changes).
+  std::vector<size_t> chunk_start{0};
+  for (size_t n = 1; n < queries.size(); ++n)
+    if (queries[n].row != queries[n - 1].row) chunk_start.push_back(n);
+  chunk_start.push_back(queries.size());
+  const int chunks = int(chunk_start.size()) - 1;
 
   std::vector<NnfEntry> out(queries.size());
-  // Index into `out` of the latest result at each grid position, -1 if none yet.
-  std::vector<int32_t> found(size_t(g.cols) * size_t(g.rows), -1);
-  std::vector<int32_t> keys(size_t(kWinSide * kWinSide) * size_t(npad_));
-  std::vector<uint64_t> surv;
-  surv.reserve(size_t(kWinSide * kWinSide) * size_t(N));
-  uint64_t n_cand = 0, n_eval = 0;
+  std::vector<uint8_t> is_dense(queries.size(), 0);
+  std::vector<PrunedStats> chunk_stats(static_cast<size_t>(chunks));
+  std::atomic<int> next{0};
 
-  for (size_t n = 0; n < queries.size(); ++n) {
-    const PatchPos qp = queries[n];
-    const int r0 = std::max(0, qp.row - kRadius), r1 = std::min(g.rows - 1, qp.row + kRadius);
-    const int c0 = std::max(0, qp.col - kRadius), c1 = std::min(g.cols - 1, qp.col + kRadius);
-    const int nc = c1 - c0 + 1, npos = (r1 - r0 + 1) * nc;
-    n_cand += uint64_t(npos) * uint64_t(N);
+  auto run_chunk = [&](int ck) {
+    PrunedStats st;
+    Pending batch[kBatch];
+    for (size_t n = chunk_start[size_t(ck)]; n < chunk_start[size_t(ck) + 1]; ++n) {
+      const PatchPos qp = queries[n];
+      const int r0 = std::max(0, qp.row - kRadius), r1 = std::min(g.rows - 1, qp.row + kRadius);
+      const int c0 = std::max(0, qp.col - kRadius), c1 = std::min(g.cols - 1, qp.col + kRadius);
+      const uint64_t cands = uint64_t((r1 - r0 + 1) * (c1 - c0 + 1)) * uint64_t(N);
+      st.candidates += cands;
+      ++st.queries;
 
-    // The query patch: its 108 values and its 12 cell sums.
-    // qv keeps the RGBA layout (alpha masked out below) so that a patch row is
-    // one straight loop of 24 values.
-    int32_t qv[kPatch][kPatch * 4];
-    int32_t qs[kCellTerms] = {};
-    for (int dy = 0; dy < kPatch; ++dy) {
-      const uint8_t* p = query + (size_t(kStride * qp.row + dy) * size_t(W) + size_t(kStride * qp.col)) * 4;
-      for (int dx = 0; dx < kPatch; ++dx, p += 4) {
-        for (int ch = 0; ch < 3; ++ch) {
-          qv[dy][dx * 4 + ch] = p[ch];
-          qs[((dy / kStride) * 2 + dx / kStride) * 3 + ch] += p[ch];
-        }
-        qv[dy][dx * 4 + 3] = 0;
-      }
-    }
-    // Exact SSD against image i at grid patch (c, r); stops (returning some
-    // value > limit) once a row's partial sum exceeds limit.
-    auto ssd = [&](int i, int r, int c, uint32_t limit) {
-      ++n_eval;
-      const uint8_t* img = db_.image(i);
-      uint32_t sum = 0;
+      QueryPatch q;
+      std::fill(std::begin(q.cell), std::end(q.cell), 0);
       for (int dy = 0; dy < kPatch; ++dy) {
-        const uint8_t* p = img + (size_t(kStride * r + dy) * size_t(W) + size_t(kStride * c)) * 4;
-        const int32_t* qrow = qv[dy];
-        uint32_t row = 0;
-        for (int k = 0; k < kPatch * 4; ++k) {
-          const int32_t d = qrow[k] - int32_t(p[k]);
-          row += uint32_t(d * d) & ((k & 3) == 3 ? 0u : ~0u);  // alpha ignored
+        const uint8_t* p = query + (size_t(kStride * qp.row + dy) * size_t(W) + size_t(kStride * qp.col)) * 4;
+        std::memcpy(q.px[dy], p, kPatch * 4);
+        for (int dx = 0; dx < kPatch; ++dx) {
+          for (int ch = 0; ch < 3; ++ch) q.cell[(dx / kStride + 2 * (dy / kStride)) * 3 + ch] += p[dx * 4 + ch];
+          q.px[dy][dx * 4 + 3] = 0;
         }
-        sum += row;
-        if (sum > limit) return sum;
       }
-      return sum;
+      q.t = 0;
+      for (int k = 0; k < 12; ++k) q.t += q.cell[k];
+      auto patch_at = [&](int i, int r, int c) {
+        return db_.image(i) + (size_t(kStride * r) * size_t(W) + size_t(kStride * c)) * 4;
+      };
+
+      // (1) Upper bound from guesses (each re-costed exactly). The valid ones
+      // are listed and their rows prefetched first: each is in another image,
+      // so each would otherwise wait on memory in turn.
+      Best best;
+      struct Guess {
+        int32_t i, r, c;
+      };
+      Guess guesses[5 + kSampleImages];
+      int n_guesses = 0;
+      auto try_guess = [&](int64_t i, int64_t r, int64_t c) {
+        if (i < 0 || i >= N || r < r0 || r > r1 || c < c0 || c > c1) return;
+        guesses[n_guesses++] = Guess{int32_t(i), int32_t(r), int32_t(c)};
+        prefetch_patch(patch_at(int(i), int(r), int(c)), pitch);
+      };
+      if (!prev_at.empty()) {
+        // The previous field at this patch, then at its 4 neighbours shifted by one patch.
+        static constexpr int kNb[5][2] = {{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+        for (const auto& nb : kNb) {
+          const int pc = qp.col + nb[0], pr = qp.row + nb[1];
+          if (pc < 0 || pc >= g.cols || pr < 0 || pr >= g.rows) continue;
+          const int32_t k = prev_at[size_t(pr) * size_t(g.cols) + size_t(pc)];
+          if (k < 0) continue;
+          const NnfEntry& e = (*previous)[size_t(k)];
+          try_guess(e.image, int64_t(e.src_row) - nb[1], int64_t(e.src_col) - nb[0]);
+        }
+      }
+      for (int s = 0, last = -1; s < kSampleImages; ++s) {
+        const int i = int(int64_t(s) * N / kSampleImages);
+        if (i == last) continue;
+        last = i;
+        try_guess(i, qp.row, qp.col);
+      }
+      for (int k = 0; k < n_guesses; ++k) {
+        const Guess& e = guesses[k];
+        if (e.i == best.image && e.r == best.row && e.c == best.col) continue;
+        ++st.evaluated;
+        best.offer(ssd(q, patch_at(e.i, e.r, e.c), pitch, best.cost), e.i, e.r, e.c);
+      }
+
+      // (2) The window of each position: (Tq - T)^2 <= 108 best.
+      auto by_t = [](const PatchBoundEntry& e, int32_t v) { return int32_t(e.t) < v; };
+      {
+        const int64_t h = isqrt(108 * uint64_t(best.cost));
+        uint64_t in_window = 0;
+        for (int r = r0; r <= r1; ++r)
+          for (int c = c0; c <= c1; ++c) {
+            const PatchBoundEntry* e = bounds_.at(c, r);
+            const PatchBoundEntry* lo = std::lower_bound(e, e + N, int32_t(std::max<int64_t>(0, q.t - h)), by_t);
+            const PatchBoundEntry* hi = std::lower_bound(lo, e + N, int32_t(std::min<int64_t>(65536, q.t + h + 1)), by_t);
+            in_window += uint64_t(hi - lo);
+          }
+        if (dense_ && (in_window * 1024 > cands * dense_q10 || in_window > PS_PRUNE_MAX_WINDOW)) {
+          is_dense[n] = 1;
+          ++st.dense_queries;
+          st.evaluated += cands;
+          continue;
+        }
+      }
+
+      // (3) Walk each position's entries outward from Tq, nearer side first;
+      // the cell key of each, then the exact cost of those it cannot rule out.
+      for (int r = r0; r <= r1; ++r)
+        for (int c = c0; c <= c1; ++c) {
+          const PatchBoundEntry* e = bounds_.at(c, r);
+          const uint32_t* cs[4];
+          for (int k = 0; k < 4; ++k) cs[k] = bounds_.cell(c + k % 2, r + k / 2);
+          const PatchBoundEntry* mid = std::lower_bound(e, e + N, q.t, by_t);
+          int64_t L = int64_t(mid - e) - 1, R = int64_t(mid - e);
+          // The walk in batches: the entries the keys cannot rule out (against
+          // the best as it stands) are listed and their rows prefetched, then
+          // costed in the walk's order, each re-checked against the best as
+          // it then is. So exactly the candidates of the one-by-one walk are
+          // costed (what the Vulkan kernel does); only the keys formed differ.
+          for (bool more = true; more;) {
+            int nb = 0;
+            while (nb < kBatch) {
+              const int64_t dl = L >= 0 ? int64_t(q.t) - e[L].t : INT64_MAX;
+              const int64_t dr = R < N ? int64_t(e[R].t) - q.t : INT64_MAX;
+              const bool left = dl <= dr;
+              const int64_t d = left ? dl : dr;
+              if (d == INT64_MAX || d * d > 108 * int64_t(best.cost)) {
+                more = false;
+                break;
+              }
+              const int32_t i = (left ? e[L--] : e[R++]).image;
+              ++st.scanned;
+              int64_t key = 0;
+              for (int k = 0; k < 4; ++k) {
+                const uint32_t w = cs[k][i];
+                for (int ch = 0; ch < 3; ++ch) {
+                  const int64_t gk = PatchBounds::gap(q.cell[k * 3 + ch], (w >> (10 * ch)) & 0x3ffu);
+                  key += gk * gk;
+                }
+              }
+              const int64_t lim = 9 * int64_t(best.cost);
+              if (key > lim || (key == lim && !best.before(i, r, c))) continue;
+              batch[nb++] = Pending{i, d * d, key};
+              prefetch_patch(patch_at(i, r, c), pitch);
+            }
+            for (int k = 0; k < nb; ++k) {
+              const Pending& x = batch[k];
+              const int64_t cost = int64_t(best.cost), lim = 9 * cost;
+              if (x.dt2 > 108 * cost || x.key > lim || (x.key == lim && !best.before(x.i, r, c))) continue;
+              if (x.i == best.image && r == best.row && c == best.col) continue;  // a guess already costed
+              ++st.evaluated;
+              best.offer(ssd(q, patch_at(x.i, r, c), pitch, best.cost), x.i, r, c);
+            }
+          }
+        }
+      out[n] = NnfEntry{qp.col, qp.row, best.image, best.col, best.row, best.cost};
+    }
+    chunk_stats[size_t(ck)] = st;
+  };
+
+  int threads = opt_.threads > 0 ? opt_.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::max(1, std::min(threads, chunks));
+  {
+    auto work = [&] {
+      for (int k; (k = next.fetch_add(1)) < chunks;) run_chunk(k);
     };
-    auto valid = [&](int i, int r, int c) { return i >= 0 && i < N && r >= r0 && r <= r1 && c >= c0 && c <= c1; };
-
-    // (1) Upper bound from guesses (each re-costed exactly).
-    Best best;
-    auto try_guess = [&](int i, int r, int c) {
-      if (!valid(i, r, c)) return;
-      best.offer(ssd(i, r, c, best.cost), i, r, c);
-    };
-    if (guess != nullptr && n < guess->size()) {
-      const NnfEntry& e = (*guess)[n];
-      try_guess(e.image, e.src_row, e.src_col);
-    }
-    if (qp.col > 0) {
-      const int32_t k = found[size_t(qp.row) * size_t(g.cols) + size_t(qp.col - 1)];
-      if (k >= 0) try_guess(out[size_t(k)].image, out[size_t(k)].src_row, out[size_t(k)].src_col + 1);
-    }
-    if (qp.row > 0) {
-      const int32_t k = found[size_t(qp.row - 1) * size_t(g.cols) + size_t(qp.col)];
-      if (k >= 0) try_guess(out[size_t(k)].image, out[size_t(k)].src_row + 1, out[size_t(k)].src_col);
-    }
-    for (int s = 0, last = -1; s < kSampleImages; ++s) {
-      const int i = int(int64_t(s) * N / kSampleImages);
-      if (i == last) continue;
-      last = i;
-      try_guess(i, qp.row, qp.col);
-    }
-
-    // (2) The cell bound of every candidate, vectorised over images.
-    for (int r = r0, pos = 0; r <= r1; ++r)
-      for (int c = c0; c <= c1; ++c, ++pos) {
-        const int16_t* s[kCellTerms];
-        for (int k = 0; k < 4; ++k) {
-          const size_t cell = size_t(r + k / 2) * size_t(cells_x_) + size_t(c + k % 2);
-          for (int ch = 0; ch < 3; ++ch) s[k * 3 + ch] = sums_.data() + (cell * 3 + size_t(ch)) * size_t(npad_);
-        }
-        keys_fn(s, qs, npad_, keys.data() + size_t(pos) * size_t(npad_));
-      }
-    // The candidate of the smallest key is often the match: cost it first so
-    // that the survivors below are few.
-    {
-      int32_t kmin = INT32_MAX;
-      int at = -1;
-      for (int pos = 0; pos < npos; ++pos) {
-        const int32_t* kp = keys.data() + size_t(pos) * size_t(npad_);
-        int32_t m = INT32_MAX;
-        for (int i = 0; i < N; ++i) m = std::min(m, kp[i]);
-        if (m < kmin) {
-          kmin = m;
-          at = pos;
-        }
-      }
-      const int32_t* kp = keys.data() + size_t(at) * size_t(npad_);
-      const int i = int(std::find(kp, kp + N, kmin) - kp);
-      const int r = r0 + at / nc, c = c0 + at % nc;
-      if (int64_t(kmin) <= 9 * int64_t(best.cost) && !(i == best.image && r == best.row && c == best.col))
-        best.offer(ssd(i, r, c, best.cost), i, r, c);
-    }
-    // Survivors: key <= 9 * best, packed as key << 32 | image << 5 | position.
-    surv.clear();
-    const int64_t limit = 9 * int64_t(best.cost);
-    for (int pos = 0; pos < npos; ++pos) {
-      const int32_t* kp = keys.data() + size_t(pos) * size_t(npad_);
-      for (int i = 0; i < N; ++i)
-        if (int64_t(kp[i]) <= limit) surv.push_back(uint64_t(uint32_t(kp[i])) << 32 | uint64_t(i) << 5 | uint64_t(pos));
-    }
-
-    // (3) Best-first exact evaluation.
-    // Sorting pays only when the bound leaves few (unstructured data leaves
-    // nearly all): then the survivors are costed in tie order instead.
-    const bool sorted = surv.size() * 8 <= size_t(npos) * size_t(N);
-    if (sorted) std::sort(surv.begin(), surv.end());
-    for (const uint64_t v : surv) {
-      if (int64_t(v >> 32) > 9 * int64_t(best.cost)) {
-        if (sorted) break;
-        continue;
-      }
-      const int i = int((v >> 5) & ((uint64_t(1) << 27) - 1)), pos = int(v & 31);
-      const int r = r0 + pos / nc, c = c0 + pos % nc;
-      if (i == best.image && r == best.row && c == best.col) continue;  // a guess already costed
-      best.offer(ssd(i, r, c, best.cost), i, r, c);
-    }
-
-    out[n] = NnfEntry{qp.col, qp.row, best.image, best.col, best.row, best.cost};
-    found[size_t(qp.row) * size_t(g.cols) + size_t(qp.col)] = int32_t(n);
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
   }
-  if (stats != nullptr) {
-    stats->candidates += n_cand;
-    stats->evaluated += n_eval;
+
+  // The dense queries, brute force.
+  std::vector<PatchPos> dq;
+  std::vector<size_t> dn;
+  for (size_t n = 0; n < queries.size(); ++n)
+    if (is_dense[n]) dq.push_back(queries[n]), dn.push_back(n);
+  if (!dq.empty()) {
+    const std::vector<NnfEntry> d = dense_->search(query, dq);
+    for (size_t k = 0; k < d.size(); ++k) out[dn[k]] = d[k];
   }
+  if (stats != nullptr)
+    for (const PrunedStats& s : chunk_stats) *stats += s;
   return out;
 }
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstring>
 #include <future>
+#include <tuple>
 #include <stdexcept>
 
 #include "patch_search_config.h"
@@ -20,7 +21,13 @@ struct SearchPC {
 };
 static_assert(sizeof(SearchPC) == 64);
 struct ReducePC {
-  int n_queries, slots_total, pad0, pad1;
+  int n_queries, slots_total, use_flags, pad1;
+};
+struct PrunePC {
+  int width, height, cols, rows, n_images, n_queries, pitch, image_stride, has_prev, max_window, dense_q10, chunk_size;
+};
+struct FieldPC {
+  int n_queries, cols, pad0, pad1;
 };
 struct GatherPC {
   int width, height, n_queries, chunk_first_image, chunk_images, pitch, image_stride, pad0;
@@ -53,6 +60,18 @@ struct VkPatchSearch::Impl {
   // compiled on a second thread while the database is copied in, because on
   // lavapipe pipeline creation is a JIT compile of about half a second.
   std::unique_ptr<vk::Kernel> norms_k, search_k, reduce_k, gather_k, blend_k;
+  // The pruned search (use_bounds).
+  struct Pruning {
+    vk::Buffer order, cells, field, flags;
+    vk::BufferView order_view, cells_view;
+    std::unique_ptr<vk::Kernel> prune_k, field_k;
+    int dense_q10 = 0;
+    bool has_prev = false;
+    size_t bytes = 0;
+  };
+  std::unique_ptr<Pruning> pr;
+  bool exhaustive = false;
+  vk::Buffer no_flags;  // bound where the flags are unused
 
   Impl(vk::Context& c, int w, int h, int n, const std::function<void(const ImageSink&)>& produce, int ips)
       : ctx(c), W(w), H(h), N(n), per_slot(ips) {
@@ -61,12 +80,12 @@ struct VkPatchSearch::Impl {
           c, "patch_search.comp",
           std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
                                         VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
           uint32_t(sizeof(SearchPC)));
       reduce_k = std::make_unique<vk::Kernel>(
           c, "patch_reduce.comp",
           std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
           uint32_t(sizeof(ReducePC)));
       gather_k = std::make_unique<vk::Kernel>(
           c, "blend_gather.comp",
@@ -232,7 +251,23 @@ struct VkPatchSearch::Impl {
   // reduction into `result` (ivec4 per position: image, src_col, src_row, cost).
   void record_search(vk::Recorder& rec, const vk::BufferView& qview, size_t n_uq, size_t n_runs,
                      const vk::Buffer& runs_b, const vk::Buffer& qpos_b, const vk::Buffer& partial,
-                     const vk::Buffer& result, bool host_fill = false) const {
+                     const vk::Buffer& result, bool host_fill = false) {
+    const bool prune = pr && !exhaustive;
+    if (!no_flags) no_flags = vk::Buffer(ctx, 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    if (prune) {
+      fit(pr->flags, n_uq * 8);
+      rec.timestamp("prune");
+      PrunePC ppc{W, H, cols, rows, N, int(n_uq), pitch, image_stride, pr->has_prev ? 1 : 0,
+                  PS_PRUNE_MAX_WINDOW, pr->dense_q10, chunks[0].count};
+      std::vector<vk::Binding> b;
+      for (int k = 0; k < PS_PRUNE_MAX_CHUNKS; ++k)
+        b.push_back(vk::Binding::texel(chunks[size_t(k) < chunks.size() ? size_t(k) : 0].images_view));
+      b.insert(b.end(), {vk::Binding::texel(pr->order_view), vk::Binding::texel(pr->cells_view),
+                         vk::Binding::texel(qview), vk::Binding::buffer_of(qpos_b), vk::Binding::buffer_of(pr->field),
+                         vk::Binding::buffer_of(result), vk::Binding::buffer_of(pr->flags)});
+      rec.dispatch(*pr->prune_k, b, &ppc, sizeof ppc, uint32_t((n_uq + PS_LOCAL_1D - 1) / PS_LOCAL_1D));
+    }
+    const vk::Buffer& flags = prune ? pr->flags : no_flags;
     set(rec, partial, 0xffffffffu, n_uq * size_t(slots_total) * 8, host_fill);
     rec.timestamp("search");
     for (const Chunk& ch : chunks) {
@@ -240,16 +275,78 @@ struct VkPatchSearch::Impl {
       fill_pc(pc, ch);
       pc.n_runs = int(n_runs);
       pc.run_offset = 0;
+      pc.use_flags = prune ? 1 : 0;
       rec.dispatch(*search_k,
                    {vk::Binding::texel(ch.images_view4), vk::Binding::texel(ch.norms_view), vk::Binding::texel(qview),
-                    vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial)},
+                    vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial), vk::Binding::buffer_of(flags)},
                    &pc, sizeof pc, uint32_t(n_runs), uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X));
     }
     rec.timestamp("reduce");
-    ReducePC rpc{int(n_uq), slots_total, 0, 0};
+    ReducePC rpc{int(n_uq), slots_total, prune ? 1 : 0, 0};
     rec.dispatch(*reduce_k,
-                 {vk::Binding::buffer_of(partial), vk::Binding::buffer_of(qpos_b), vk::Binding::buffer_of(result)},
+                 {vk::Binding::buffer_of(partial), vk::Binding::buffer_of(qpos_b), vk::Binding::buffer_of(result),
+                  vk::Binding::buffer_of(flags)},
                  &rpc, sizeof rpc, uint32_t((n_uq + PS_LOCAL_1D - 1) / PS_LOCAL_1D));
+    if (prune) {
+      // The field the next call's guesses read: this call's answers.
+      rec.fill(pr->field, 0);
+      FieldPC fpc{int(n_uq), cols, 0, 0};
+      rec.dispatch(*pr->field_k,
+                   {vk::Binding::buffer_of(qpos_b), vk::Binding::buffer_of(result), vk::Binding::buffer_of(pr->field)},
+                   &fpc, sizeof fpc, uint32_t((n_uq + PS_LOCAL_1D - 1) / PS_LOCAL_1D));
+      pr->has_prev = true;
+    }
+  }
+
+  void use_bounds(const PatchBounds& b, double dense_fraction) {
+    if (b.count() != N || b.grid().width != W || b.grid().height != H)
+      throw std::invalid_argument("VkPatchSearch::use_bounds: the bound table is not this database's");
+    if (chunks.size() > PS_PRUNE_MAX_CHUNKS)
+      throw vk::VulkanError("Vulkan: the pruned search reads at most " + std::to_string(PS_PRUNE_MAX_CHUNKS) +
+                            " database chunks; this database has " + std::to_string(chunks.size()));
+    const auto& lim = ctx.props().limits;
+    const size_t order_bytes = PatchBounds::order_bytes_for(W, H, N), cell_bytes = PatchBounds::cell_bytes_for(W, H, N);
+    if (order_bytes / 4 > lim.maxTexelBufferElements || cell_bytes / 4 > lim.maxTexelBufferElements)
+      throw vk::VulkanError("Vulkan: the bound table exceeds maxTexelBufferElements (" +
+                            std::to_string(lim.maxTexelBufferElements) + ")");
+    auto p = std::make_unique<Pruning>();
+    if (pr) {  // a new table (or fraction): the kernels stay
+      p->prune_k = std::move(pr->prune_k);
+      p->field_k = std::move(pr->field_k);
+    }
+    if (!p->prune_k) p->prune_k = std::make_unique<vk::Kernel>(
+        ctx, "patch_prune.comp",
+        std::vector<VkDescriptorType>{
+            VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+            VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+            VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+            VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+        uint32_t(sizeof(PrunePC)));
+    if (!p->field_k) p->field_k = std::make_unique<vk::Kernel>(
+        ctx, "patch_field.comp",
+        std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                      VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+        uint32_t(sizeof(FieldPC)));
+    p->order = vk::Buffer(ctx, order_bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+    p->cells = vk::Buffer(ctx, cell_bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+    {
+      vk::Recorder rec(ctx, 0);
+      for (auto [buf, src, bytes] : {std::tuple{&p->order, static_cast<const void*>(b.order()), order_bytes},
+                                     std::tuple{&p->cells, static_cast<const void*>(b.cells()), cell_bytes}}) {
+        if (buf->mapped())
+          std::memcpy(buf->mapped(), src, bytes);
+        else
+          rec.upload(*buf, src, bytes);
+      }
+      rec.submit();
+    }
+    p->order_view = vk::BufferView(ctx, p->order, VK_FORMAT_R32_UINT, 0, order_bytes);
+    p->cells_view = vk::BufferView(ctx, p->cells, VK_FORMAT_R32_UINT, 0, cell_bytes);
+    p->field = vk::Buffer(ctx, size_t(cols) * size_t(rows) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    p->dense_q10 = int(std::clamp(dense_fraction, 0.0, 64.0) * 1024.0 + 0.5);
+    p->bytes = order_bytes + cell_bytes;
+    pr = std::move(p);
   }
 
   // Records the blend of `n` selected patches (`sel`: ivec4 image, src_col,
@@ -361,10 +458,25 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
   rec.upload(qimg, query, img_bytes);
   rec.upload(runs_b, runs.data(), runs.size() * sizeof(RunGpu));
   rec.upload(qpos_b, qpos.data(), qpos.size() * 4);
+  const bool pruned = m.pr && !m.exhaustive;
   m.record_search(rec, qview, uq.size(), runs.size(), runs_b, qpos_b, partial, result);
   std::vector<int32_t> res(uq.size() * 4);
   rec.download(result, res.data(), res.size() * 4);
+  std::vector<uint32_t> flags(pruned ? uq.size() * 2 : 0);
+  if (pruned) rec.download(m.pr->flags, flags.data(), flags.size() * 4);
   rec.submit();
+  if (timing) {
+    *timing = VkSearchTiming{};
+    timing->pruned = pruned;
+    for (size_t i = 0; i < flags.size() / 2; ++i) {
+      const PatchPos& p = uq[i];
+      timing->candidates += uint64_t(std::min(m.rows - 1, p.row + kRadius) - std::max(0, p.row - kRadius) + 1) *
+                            uint64_t(std::min(m.cols - 1, p.col + kRadius) - std::max(0, p.col - kRadius) + 1) *
+                            uint64_t(m.N);
+      timing->evaluated += flags[2 * i + 1];
+      timing->dense_queries += flags[2 * i];
+    }
+  }
   for (size_t i = 0; i < queries.size(); ++i) {
     size_t j = size_t(std::lower_bound(uq.begin(), uq.end(), queries[i], less) - uq.begin());
     out[i] = {queries[i].col, queries[i].row, res[4 * j], res[4 * j + 1], res[4 * j + 2], uint32_t(res[4 * j + 3])};
@@ -375,6 +487,16 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
   }
   return out;
 }
+
+void VkPatchSearch::use_bounds(const PatchBounds& bounds, double dense_fraction) {
+  impl_->use_bounds(bounds, dense_fraction);
+}
+bool VkPatchSearch::pruning() const { return impl_->pr && !impl_->exhaustive; }
+void VkPatchSearch::set_exhaustive(bool exhaustive) { impl_->exhaustive = exhaustive; }
+void VkPatchSearch::forget_previous() {
+  if (impl_->pr) impl_->pr->has_prev = false;
+}
+size_t VkPatchSearch::bound_bytes() const { return impl_->pr ? impl_->pr->bytes : 0; }
 
 Rgba8Image VkPatchSearch::blend(const Rgba8Image& input, const std::vector<NnfEntry>& nnf,
                                 std::vector<uint8_t>* covered, double* gpu_ms) {

@@ -10,6 +10,7 @@
 
 #include "core/image.h"
 #include "detail/grid.h"
+#include "detail/patch_bounds.h"
 #include "mouthdb/mouth_db.h"
 
 namespace im {
@@ -22,7 +23,15 @@ class Recorder;
 struct VkSearchTiming {
   double gpu_ms = 0;     // timestamps: search + reduce
   double wall_ms = 0;    // host wall time of search() incl. upload of the query
+  // The pruned search (use_bounds), counted as PrunedStats counts them; all
+  // 0 when the brute-force kernel ran alone.
+  bool pruned = false;
+  uint64_t candidates = 0, evaluated = 0, dense_queries = 0;
 };
+
+// Default share of a query's candidates above which its window is left to
+// the brute-force kernel on Vulkan (docs/detail.md, "Pruned search").
+constexpr double kVkDenseFraction = 0.02;
 
 class VkPatchSearch {
  public:
@@ -75,6 +84,23 @@ class VkPatchSearch {
   // `rec` before recording the next frame.
   void record_blend(vk::Recorder& rec, const vk::Buffer& frame, const std::vector<PatchPos>& queries,
                     const vk::Buffer& nnf, const vk::Buffer& out);
+
+  // The pruned exact search (issue 12; shaders/patch_prune.comp, whose CPU
+  // reference is PrunedPatchSearch): uploads the database's bound table
+  // (`bounds`, bounds.bytes() of device memory), after which search() and
+  // record_search() prune, with the same answer. Queries whose window holds
+  // more than `dense_fraction` of their candidates go to the brute-force
+  // kernel in the same submit. The guesses read the previous call's field
+  // (kept on the device). Throws std::invalid_argument when the table is not
+  // this database's, vk::VulkanError when it exceeds the device's
+  // texel-buffer limits or the database has more than 4 chunks.
+  void use_bounds(const PatchBounds& bounds, double dense_fraction = kVkDenseFraction);
+  bool pruning() const;  // use_bounds was called and set_exhaustive(false)
+  // true: brute force only (the table stays on the device); false: prune.
+  void set_exhaustive(bool exhaustive);
+  // The next search starts without a previous field.
+  void forget_previous();
+  size_t bound_bytes() const;  // device bytes of the bound table (0 before use_bounds)
 
   int chunks() const;
   double upload_ms() const;  // time the constructor spent uploading + computing norms
