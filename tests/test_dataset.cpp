@@ -2,6 +2,8 @@
 // the real binary, read back by every loader, checked and packed by `db`.
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -17,6 +19,7 @@
 #include "pipeline/databases.h"
 #include "synth/mouth_images.h"
 #include "synth/sentence.h"
+#include "pack/pack.h"
 #include "test_support.h"
 #include "tonguedb/tongue_db.h"
 
@@ -158,11 +161,22 @@ TEST_F(DatasetTest, DbCheckReportsEveryProblemAndExits1) {
   // A damaged pack is reported as such.
   std::string p = slurp(tmp("mouth-db.impack"));
   if (!p.empty()) {
-    p[p.size() - 10] ^= 1;
-    std::ofstream(tmp("damaged.impack"), std::ios::binary) << p;
+    // A byte of the images, then one of the bound tables after them.
+    im::PackHeader h;
+    std::memcpy(&h, p.data(), sizeof h);
+    std::string d = p;
+    d[size_t(h.data_offset + h.data_bytes - 10)] ^= 1;
+    std::ofstream(tmp("damaged.impack"), std::ios::binary) << d;
     r = run("db check " + tmp("damaged.impack").string());
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.out.find("data.checksum"), std::string::npos) << r.out;
+    ASSERT_GT(h.extra_bytes, 0u) << "db pack stores the bound tables";
+    d = p;
+    d[size_t(h.extra_offset + h.extra_bytes / 2)] ^= 1;
+    std::ofstream(tmp("damaged2.impack"), std::ios::binary) << d;
+    r = run("db check " + tmp("damaged2.impack").string());
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.out.find("extra.checksum"), std::string::npos) << r.out;
   }
   r = run("db check " + tmp("nowhere").string());
   EXPECT_EQ(r.code, 1);

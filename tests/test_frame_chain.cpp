@@ -114,12 +114,13 @@ pipeline::FrameChain::Result expect_same(pipeline::FrameChain& chain, HostChain&
     EXPECT_EQ(got.downloads, 0);
   } else if (!seamless) {
     EXPECT_EQ(got.submits, 1);
-    EXPECT_EQ(got.downloads, 2);  // frame + alpha
+    EXPECT_EQ(got.downloads, 2 + (got.detail.pruned ? 1 : 0));  // frame + alpha (+ the pruned search's counts)
   } else {
     // One submit per Poisson batch (each reads back its slots) + the last
-    // one, which reads back frame + alpha; an empty Omega has no batch.
+    // one, which reads back frame + alpha (and a pruned search's counts);
+    // an empty Omega has no batch.
     const int batches = got.submits - 1;
-    EXPECT_EQ(got.downloads, batches + 2);
+    EXPECT_EQ(got.downloads, batches + 2 + (got.detail.pruned ? 1 : 0));
     if (got.detail.poisson_unknowns == 0) {
       EXPECT_EQ(batches, 0);
     } else {
@@ -170,6 +171,42 @@ TEST_F(FrameChain, SameBytesAsTheHostChainOnRenderedFrames) {
     }
   }
   EXPECT_GE(frames_with_mouth, 8);  // the comparison is not vacuous
+}
+
+// The search modes and the database's sources: in memory, a directory and
+// a pack streamed (the pack's stored bound tables, or tables built as the
+// directory's images stream), all the same bytes.
+TEST_F(FrameChain, SearchModesAndStreamedBoundsGiveTheSameBytes) {
+  World& W = world();
+  im::test::TempDir t("chain-bounds");
+  im::write_mouth_db(t.path() / "db", W.db);
+  ASSERT_EQ(im::test::run_cli("db pack \"" + (t.path() / "db").string() + "\" --out \"" +
+                                  (t.path() / "db.impack").string() + "\"",
+                              t.path())
+                .code,
+            0);
+  pipeline::FrameChain brute(ctx(), W.db, im::SearchMode::Exhaustive);
+  pipeline::FrameChain pruned(ctx(), W.db, im::SearchMode::Pruned);
+  pipeline::FrameChain from_dir(ctx(), t.path() / "db", im::SearchMode::Pruned);
+  pipeline::FrameChain from_pack(ctx(), t.path() / "db.impack", im::SearchMode::Pruned);
+  preview::Scene& s = scene(320, 180);
+  const Animation& anim = W.in->anim;
+  int compared = 0;
+  for (int f = 0; f < anim.frames(); f += 9) {
+    const preview::SceneFrame sf = s.render(f, preview::View{true, 33, 0});
+    if (sf.mask_pixels == 0) continue;
+    DetailOptions o;
+    const auto want = brute.run(sf.raster.colour, sf.mask, sf.align, o);
+    EXPECT_FALSE(want.detail.pruned);
+    for (pipeline::FrameChain* c : {&pruned, &from_dir, &from_pack}) {
+      const auto got = c->run(sf.raster.colour, sf.mask, sf.align, o);
+      EXPECT_TRUE(got.frame.px == want.frame.px && got.alpha == want.alpha) << "frame " << f;
+      EXPECT_TRUE(got.detail.pruned);
+      EXPECT_GT(got.detail.candidates, 0u);
+    }
+    ++compared;
+  }
+  EXPECT_GE(compared, 4);
 }
 
 TEST_F(FrameChain, SameBytesOnNoiseOfAwkwardSizes) {

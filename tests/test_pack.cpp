@@ -2,6 +2,7 @@
 // wrong is refused with a one-line error naming the file and the field.
 #include <gtest/gtest.h>
 
+#include <cstddef>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -9,6 +10,8 @@
 #include "core/error.h"
 #include "core/image.h"
 #include "core/problems.h"
+#include "detail/patch_bounds.h"
+#include "detail/search_policy.h"
 #include "mouthdb/mouth_db.h"
 #include "pack/pack.h"
 #include "test_support.h"
@@ -218,4 +221,116 @@ TEST(MouthDbCheck, CleanDatabaseHasNoProblems) {
   im::Problems p(im::Problems::Mode::kCollectAll);
   im::check_mouth_db(t.path(), p);
   EXPECT_TRUE(p.empty()) << (p.lines().empty() ? "" : p.lines()[0]);
+}
+
+// The pruned search's bound tables: `db pack` stores them (write_pack's
+// extra section), a load maps them, patch_bounds_of takes them instead of
+// computing; a pack without them (written before, or by write_pack without
+// the extra) loads as before and they are computed.
+TEST(Pack, BoundTablesAreStoredMappedAndUsed) {
+  TempDir t("pack-bounds");
+  const im::MouthDb db = small_db(29, 47, 31, 5);
+  im::write_mouth_db(t.path() / "db", db);
+  const im::PatchBounds want = im::PatchBounds::compute(im::view(db));
+  const fs::path with = t.path() / "with.impack";
+  im::PackExtra extra;
+  extra.kind = im::kPackExtraPatchBounds;
+  extra.version = im::kPatchBoundsVersion;
+  extra.data = want.blob();
+  extra.bytes = want.bytes();
+  im::write_pack(with, im::PackKind::kMouthDb, im::read_db_manifest(t.path() / "db"), db.width, db.height, db.count(),
+                 db.data(), extra);
+  const im::PackExtra peek = im::peek_pack_extra(with);
+  EXPECT_EQ(peek.kind, im::kPackExtraPatchBounds);
+  EXPECT_EQ(peek.bytes, want.bytes());
+  const im::MouthDb back = im::load_mouth_db(with);
+  ASSERT_NE(back.bounds, nullptr);
+  EXPECT_EQ(back.bounds_bytes, want.bytes());
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(back.bounds) % im::kPackAlign, 0u);
+  const im::PatchBounds got = im::patch_bounds_of(back);
+  EXPECT_EQ(got.blob(), back.bounds) << "mapped, not computed";
+  EXPECT_EQ(got.verify(im::view(db)), "");
+  // Streaming keeps the mapping for the tables only.
+  const im::MouthDb streamed = im::stream_mouth_db(with, 7, [](int, const im::MouthDbView&) {});
+  ASSERT_NE(streamed.bounds, nullptr);
+  EXPECT_EQ(im::PatchBounds::wrap(db.width, db.height, db.count(), streamed.bounds, streamed.mapping).verify(im::view(db)),
+            "");
+
+  const fs::path without = make_pack(t, db);
+  EXPECT_EQ(im::peek_pack_extra(without).bytes, 0u);
+  const im::MouthDb plain = im::load_mouth_db(without);
+  EXPECT_EQ(plain.bounds, nullptr);
+  const im::PatchBounds computed = im::patch_bounds_of(plain);
+  EXPECT_NE(computed.blob(), nullptr);
+  EXPECT_EQ(computed.verify(im::view(db)), "");
+  EXPECT_EQ(std::memcmp(computed.blob(), want.blob(), want.bytes()), 0);
+
+  // A damaged table, or damaged extra fields, is refused by name.
+  std::string bytes = read_file(with);
+  im::PackHeader h;
+  std::memcpy(&h, bytes.data(), sizeof h);
+  std::string d = bytes;
+  d[size_t(h.extra_offset + 5)] ^= 4;
+  write_file(t.path() / "bad1.impack", d);
+  expect_refused(t.path() / "bad1.impack", {"extra.checksum"});
+  d = bytes;
+  d[offsetof(im::PackHeader, extra_bytes)] ^= 1;
+  write_file(t.path() / "bad2.impack", d);
+  expect_refused(t.path() / "bad2.impack", {"header.extra"});
+  write_file(t.path() / "cut.impack", bytes.substr(0, size_t(h.extra_offset + h.extra_bytes / 2)));
+  expect_refused(t.path() / "cut.impack", {"extra"});
+}
+
+// The tables from images added in batches, in any order, equal compute().
+TEST(PatchBounds, BuilderInBatchesEqualsCompute) {
+  const im::MouthDb db = small_db(23, 61, 20, 9);
+  const im::MouthDbView v = im::view(db);
+  const im::PatchBounds want = im::PatchBounds::compute(v);
+  im::PatchBoundsBuilder b(v.width, v.height, v.count, 2);
+  for (int first : {16, 0, 9, 5}) {
+    const int n = first == 16 ? 7 : first == 0 ? 5 : first == 9 ? 7 : 4;  // 0-4, 5-8, 9-15, 16-22
+    b.add(first, im::MouthDbView{v.width, v.height, n, v.image(first)});
+  }
+  const im::PatchBounds got = b.finish();
+  ASSERT_EQ(got.bytes(), want.bytes());
+  EXPECT_EQ(std::memcmp(got.blob(), want.blob(), want.bytes()), 0);
+  EXPECT_EQ(got.verify(v), "");
+  im::PatchBoundsBuilder missing(v.width, v.height, v.count);
+  missing.add(0, im::MouthDbView{v.width, v.height, 10, v.image(0)});
+  EXPECT_THROW(missing.finish(), std::invalid_argument);
+  EXPECT_THROW(missing.add(20, im::MouthDbView{v.width, v.height, 4, v.image(0)}), std::invalid_argument);
+  // Entries sorted by (T, image) at every position; T the patch's sum.
+  const im::Grid g = im::Grid::for_size(v.width, v.height);
+  for (int r = 0; r < g.rows; r += 3)
+    for (int c = 0; c < g.cols; c += 2) {
+      const im::PatchBoundEntry* e = got.at(c, r);
+      for (int k = 0; k < v.count; ++k) {
+        int t = 0;
+        for (int dy = 0; dy < 6; ++dy)
+          for (int dx = 0; dx < 6; ++dx)
+            for (int ch = 0; ch < 3; ++ch) t += v.image(e[k].image)[((3 * r + dy) * v.width + 3 * c + dx) * 4 + ch];
+        EXPECT_EQ(int(e[k].t), t);
+        if (k > 0) EXPECT_TRUE(e[k - 1].t < e[k].t || (e[k - 1].t == e[k].t && e[k - 1].image < e[k].image));
+      }
+    }
+}
+
+TEST(SearchPolicy, AutoBacksOffAfterADenseFrameThenProbes) {
+  im::SearchPolicy p(im::SearchMode::Auto);
+  EXPECT_TRUE(p.prune_next());
+  p.observe(true, 100, 40);  // most queries pruned: keep pruning
+  EXPECT_TRUE(p.prune_next());
+  p.observe(true, 100, 60);  // most fell back: brute force for a while
+  for (int k = 0; k < im::SearchPolicy::kBackoffFrames; ++k) {
+    EXPECT_FALSE(p.prune_next()) << k;
+    p.observe(false, 100, 0);
+  }
+  EXPECT_TRUE(p.prune_next()) << "the probe";
+  im::SearchPolicy pruned(im::SearchMode::Pruned), brute(im::SearchMode::Exhaustive);
+  pruned.observe(true, 10, 10);
+  EXPECT_TRUE(pruned.prune_next());
+  EXPECT_FALSE(brute.prune_next());
+  EXPECT_EQ(im::parse_search_mode("pruned"), im::SearchMode::Pruned);
+  EXPECT_STREQ(im::search_mode_name(im::SearchMode::Auto), "auto");
+  EXPECT_THROW(im::parse_search_mode("fast"), std::invalid_argument);
 }

@@ -196,6 +196,36 @@ TEST(Render, SameBytesWhateverTheThreadsAndTheSplit) {
   EXPECT_EQ(read_json(t.path() / "split" / "render.json")["frames"].size(), 12u);
 }
 
+// The exact search's modes give the same frames (and the same run key, so
+// one resumes another's folder); each frame's sidecar says which ran.
+TEST(Render, SearchModesGiveTheSameFrames) {
+  im::test::TempDir t("render-search");
+  for (const char* m : {"exhaustive", "pruned", "auto"})
+    ASSERT_EQ(render(std::string("--frames 26-33 --search ") + m, t.path() / m, t.path()).code, 0) << m;
+  ASSERT_EQ(render("--frames 26-29 --exhaustive --cpu", t.path() / "cpu-ex", t.path()).code, 0);
+  ASSERT_EQ(render("--frames 26-29 --search pruned --cpu", t.path() / "cpu-pr", t.path()).code, 0);
+  expect_same_frames(t.path() / "exhaustive", t.path() / "pruned", 26, 33, "pruned vs exhaustive");
+  expect_same_frames(t.path() / "exhaustive", t.path() / "auto", 26, 33, "auto vs exhaustive");
+  expect_same_frames(t.path() / "cpu-ex", t.path() / "cpu-pr", 26, 29, "CPU pruned vs exhaustive");
+  int pruned_frames = 0;
+  for (int f = 26; f <= 33; ++f) {
+    const auto st = read_json(t.path() / "pruned" / "meta" / (im::pipeline::frame_stem(f) + ".json"))["stats"];
+    if (st.value("searched_patches", 0) == 0) continue;
+    EXPECT_EQ(st["search"], "pruned") << f;
+    EXPECT_GT(st["search_evaluated_fraction"].get<double>(), 0.0) << f;
+    EXPECT_LE(st["search_evaluated_fraction"].get<double>(), 1.01) << f;
+    EXPECT_EQ(read_json(t.path() / "exhaustive" / "meta" / (im::pipeline::frame_stem(f) + ".json"))["stats"]["search"],
+              "exhaustive");
+    ++pruned_frames;
+  }
+  EXPECT_GT(pruned_frames, 3);
+  EXPECT_EQ(read_json(t.path() / "pruned" / "render.json")["options"]["search"], "pruned");
+  EXPECT_EQ(read_json(t.path() / "pruned" / "render.json")["key"], read_json(t.path() / "auto" / "render.json")["key"]);
+  const auto r = render("--frames 26 --exhaustive --search pruned", t.path() / "bad", t.path());
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--exhaustive"), std::string::npos) << r.err;
+}
+
 TEST(Render, ExrCarriesLinearColourMaskIdsAndDepth) {
   im::test::TempDir t("render6");
   ASSERT_EQ(render("--frames 31", t.path() / "png", t.path()).code, 0);

@@ -51,7 +51,8 @@ Runner setup_render(CLI::App& app) {
     SceneArgs scene;
     std::string textgrid, text, audio, out, frames, view, size = "1280x720", format = "png", video, device;
     int threads = 0;
-    bool no_detail = false, no_seamless = false, cpu = false, force = false, quiet = false;
+    bool no_detail = false, no_seamless = false, cpu = false, force = false, quiet = false, exhaustive = false;
+    std::string search = "auto";
   };
   auto a = std::make_shared<Args>();
   a->scene.syllables_required = false;
@@ -79,6 +80,7 @@ Runner setup_render(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--video", a->video, "Also encode the frames as H.264 MP4 (yuv420p) at the animation's frame rate");
   c->add_flag("--cpu", a->cpu, "CPU references for crop, search, blend, Poisson and paste (the raster stays on Vulkan)");
+  add_search_options(c, a->search, a->exhaustive);
   c->add_option("--device", a->device, "Vulkan device: name substring or index (see `innermouth devices`)");
   c->add_option("--threads", a->threads, "Host threads writing files (default: one per core, at most 4)")
       ->check(CLI::Range(0, 64));
@@ -104,6 +106,7 @@ Runner setup_render(CLI::App& app) {
     job.format = a->format == "exr" ? pipeline::FrameFormat::Exr : pipeline::FrameFormat::Png;
     job.video = a->video;
     job.cpu = a->cpu;
+    job.search = search_mode(a->search, a->exhaustive);
     job.device = a->device;
     job.threads = a->threads;
     job.force = a->force;

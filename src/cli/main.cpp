@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/scene_args.h"
 #include "cli/commands.h"
 #include "core/error.h"
 #include "example/dlib_example.h"
@@ -24,6 +25,8 @@ namespace {
 struct DetailArgs {
   std::string input, mask, db, out, nnf, before_after, device;
   bool no_seamless = false, cpu = false, quiet = false;
+  std::string search = "auto";
+  bool exhaustive = false;
 };
 
 int run_devices() {
@@ -71,6 +74,7 @@ int main(int argc, char** argv) {
   detail->add_flag("--no-seamless", da.no_seamless, "Skip the Poisson seamless transition");
   detail->add_option("--device", da.device, "Vulkan device: name substring or index (see `innermouth devices`)");
   detail->add_flag("--cpu", da.cpu, "Use the CPU reference implementations instead of Vulkan");
+  cli::add_search_options(detail, da.search, da.exhaustive);
   detail->add_flag("-q,--quiet", da.quiet, "No progress on stderr");
 
   std::string ex_out = "out/example";
@@ -124,6 +128,7 @@ int main(int argc, char** argv) {
       job.before_after = da.before_after;
       job.seamless = !da.no_seamless;
       job.cpu = da.cpu;
+      job.search = cli::search_mode(da.search, da.exhaustive);
       job.device = da.device;
       pipeline::run_detail(job, cli::say_unless(da.quiet));
       return kExitOk;

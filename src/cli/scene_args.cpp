@@ -70,4 +70,19 @@ void parse_size(const std::string& s, int& w, int& h) {
   if (w < 16 || h < 16 || w > 8192 || h > 8192) throw bad();
 }
 
+void add_search_options(CLI::App* c, std::string& search, bool& exhaustive) {
+  c->add_option("--search", search,
+                "The exact patch search: pruned (bounds rule candidates out; the same answer), exhaustive (brute "
+                "force), or auto (pruned, falling back to brute force for frames the bounds cannot narrow)")
+      ->check(CLI::IsMember({"auto", "pruned", "exhaustive"}))
+      ->capture_default_str();
+  c->add_flag("--exhaustive", exhaustive, "Brute-force patch search on every frame (= --search exhaustive)");
+}
+
+SearchMode search_mode(const std::string& search, bool exhaustive) {
+  if (exhaustive && search != "auto" && search != "exhaustive")
+    throw UsageError("--exhaustive and --search " + search + " contradict each other");
+  return exhaustive ? SearchMode::Exhaustive : parse_search_mode(search);
+}
+
 }  // namespace im::cli

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "pipeline/inputs.h"
+#include "detail/search_policy.h"
 #include "preview/scene.h"
 
 namespace im::cli {
@@ -25,5 +26,10 @@ struct SceneArgs {
 void parse_view(const std::string& s, preview::View& v);
 // "WxH", 16..8192 each; UsageError when malformed.
 void parse_size(const std::string& s, int& w, int& h);
+
+// --search auto|pruned|exhaustive and --exhaustive (detail, render).
+void add_search_options(CLI::App* c, std::string& search, bool& exhaustive);
+// The mode they give (--exhaustive wins; UsageError for both with another mode).
+SearchMode search_mode(const std::string& search, bool exhaustive);
 
 }  // namespace im::cli

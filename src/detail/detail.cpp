@@ -5,7 +5,9 @@
 #include <stdexcept>
 
 #include "detail/blend.h"
+#include "detail/patch_bounds.h"
 #include "detail/patch_search.h"
+#include "detail/patch_search_pruned.h"
 #include "detail/patch_search_vk.h"
 #include "detail/poisson.h"
 #include "detail/poisson_vk.h"
@@ -21,22 +23,31 @@ struct Detailer::Impl {
   int W, H;
   MouthDbView view;  // the caller's database; the CPU blend reads it (Backend::Cpu)
   std::unique_ptr<VkPatchSearch> gpu;
-  std::unique_ptr<CpuPatchSearch> cpu;
+  std::unique_ptr<CpuPatchSearch> cpu;          // exhaustive mode
+  std::unique_ptr<PrunedPatchSearch> pruned;    // auto, pruned (CPU)
   std::unique_ptr<VkPoisson> poisson;
+  SearchPolicy policy;
+  std::vector<NnfEntry> previous;  // the last frame's field (CPU; Vulkan keeps its own on the device)
 };
 
-Detailer::Detailer(vk::Context* ctx, const MouthDb& db, Backend backend) : impl_(std::make_unique<Impl>()) {
+Detailer::Detailer(vk::Context* ctx, const MouthDb& db, Backend backend, SearchMode search)
+    : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.backend = backend;
   m.W = db.width;
   m.H = db.height;
+  m.policy = SearchPolicy(search);
   if (backend == Backend::Vulkan) {
     if (!ctx) throw std::invalid_argument("Detailer: Vulkan backend needs a context");
     m.gpu = std::make_unique<VkPatchSearch>(*ctx, im::view(db));
+    if (search != SearchMode::Exhaustive) m.gpu->use_bounds(patch_bounds_of(db));
     m.poisson = std::make_unique<VkPoisson>(*ctx);
   } else {
     m.view = im::view(db);
-    m.cpu = std::make_unique<CpuPatchSearch>(m.view);
+    if (search == SearchMode::Exhaustive)
+      m.cpu = std::make_unique<CpuPatchSearch>(m.view);
+    else
+      m.pruned = std::make_unique<PrunedPatchSearch>(m.view, patch_bounds_of(db));
   }
 }
 
@@ -56,14 +67,27 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
 
   auto t = Clock::now();
   std::vector<NnfEntry> nnf;
+  const bool prune = m.policy.prune_next();
   if (m.gpu) {
     VkSearchTiming vt;
+    if (m.gpu->bound_bytes() > 0) m.gpu->set_exhaustive(!prune);
     nnf = m.gpu->search(frame.px.data(), queries, &vt);
     st.search_gpu_ms = vt.gpu_ms;
     st.gpu_ms += vt.gpu_ms;
+    st.pruned = vt.pruned;
+    st.candidates = vt.candidates, st.evaluated = vt.evaluated, st.dense_queries = vt.dense_queries;
+  } else if (m.pruned && prune) {
+    PrunedStats ps;
+    nnf = m.pruned->search(frame.px.data(), queries, m.previous.empty() ? nullptr : &m.previous, &ps);
+    st.pruned = true;
+    st.candidates = ps.candidates, st.evaluated = ps.evaluated, st.dense_queries = ps.dense_queries;
+  } else if (m.pruned) {
+    nnf = m.pruned->search_exhaustive(frame.px.data(), queries);
   } else {
     nnf = m.cpu->search(frame.px.data(), queries);
   }
+  m.policy.observe(st.pruned, queries.size(), st.dense_queries);
+  if (m.pruned) m.previous = nnf;
   st.search_ms = ms_since(t);
 
   t = Clock::now();

@@ -8,6 +8,7 @@
 
 #include "core/image.h"
 #include "detail/grid.h"
+#include "detail/search_policy.h"
 #include "mouthdb/mouth_db.h"
 
 namespace im {
@@ -34,6 +35,10 @@ struct DetailStats {
   int poisson_iterations = 0;  // V-cycles of the GPU multigrid (0 on the CPU: direct solve)
   double poisson_error_estimate = -1;  // the multigrid's error estimate (levels); -1: none (CPU direct solve)
   int poisson_unknowns = 0;    // |Omega|
+  // The search (issue 12): whether this frame pruned, and its counts
+  // (PrunedStats; 0 on a brute-force frame).
+  bool pruned = false;
+  uint64_t candidates = 0, evaluated = 0, dense_queries = 0;
 };
 
 class Detailer {
@@ -41,7 +46,11 @@ class Detailer {
   // Uploads the database once (Vulkan) or re-lays it (CPU). `ctx` may be
   // null for Backend::Cpu. With Backend::Cpu the blend reads `db` itself, so
   // `db` must outlive the Detailer (it is not copied).
-  Detailer(vk::Context* ctx, const MouthDb& db, Backend backend);
+  // `search`: which exact search the frames run (detail/search_policy.h);
+  // with auto or pruned the bound tables come from the database's pack or
+  // are computed here (patch_bounds_of), and each frame's guesses read the
+  // previous run's field.
+  Detailer(vk::Context* ctx, const MouthDb& db, Backend backend, SearchMode search = SearchMode::Auto);
   ~Detailer();
   Detailer(const Detailer&) = delete;
   Detailer& operator=(const Detailer&) = delete;

@@ -10,6 +10,16 @@ namespace im {
 
 namespace {
 
+void check_size(int width, int height, int count) {
+  if (width < kPatch || height < kPatch)
+    throw std::invalid_argument("patch bounds: image " + std::to_string(width) + "x" + std::to_string(height) +
+                                " is smaller than one 6x6 patch");
+  if (count < 0) throw std::invalid_argument("patch bounds: negative image count");
+  if (count > kPatchBoundsMaxImages)
+    throw std::invalid_argument("patch bounds: " + std::to_string(count) + " images; at most " +
+                                std::to_string(kPatchBoundsMaxImages) + " are supported");
+}
+
 void check_db(const MouthDbView& db) {
   if (db.width < kPatch || db.height < kPatch)
     throw std::invalid_argument("patch bounds: image " + std::to_string(db.width) + "x" + std::to_string(db.height) +
@@ -67,34 +77,56 @@ size_t PatchBounds::cell_bytes_for(int width, int height, int count) {
 
 PatchBounds PatchBounds::compute(const MouthDbView& db, int threads) {
   check_db(db);
-  PatchBounds b;
-  b.grid_ = Grid::for_size(db.width, db.height);
-  b.count_ = db.count;
-  const Grid& g = b.grid_;
-  const int cx = g.cols + 1, cy = g.rows + 1, N = db.count;
-  const size_t ob = order_bytes_for(db.width, db.height, N);
-  b.own_.resize(ob + cell_bytes_for(db.width, db.height, N));
-  b.order_ = reinterpret_cast<const PatchBoundEntry*>(b.own_.data());
-  b.cells_ = reinterpret_cast<const uint32_t*>(b.own_.data() + ob);
-  auto* order = reinterpret_cast<PatchBoundEntry*>(b.own_.data());
-  auto* cells = reinterpret_cast<uint32_t*>(b.own_.data() + ob);
-  // Exact cell totals (R + G + B) for T, [cell][image]; the packed table.
-  std::vector<uint16_t> totals(size_t(cx) * size_t(cy) * size_t(N));
-  parallel_for(N, threads, [&](int i) {
+  PatchBoundsBuilder builder(db.width, db.height, db.count, threads);
+  builder.add(0, db);
+  return builder.finish();
+}
+
+PatchBoundsBuilder::PatchBoundsBuilder(int width, int height, int count, int threads) : threads_(threads) {
+  check_size(width, height, count);
+  b_.grid_ = Grid::for_size(width, height);
+  b_.count_ = count;
+  const size_t ob = PatchBounds::order_bytes_for(width, height, count);
+  b_.own_.resize(ob + PatchBounds::cell_bytes_for(width, height, count));
+  b_.order_ = reinterpret_cast<const PatchBoundEntry*>(b_.own_.data());
+  b_.cells_ = reinterpret_cast<const uint32_t*>(b_.own_.data() + ob);
+  totals_.resize(size_t(b_.grid_.cols + 1) * size_t(b_.grid_.rows + 1) * size_t(count));
+  seen_.assign(size_t(count), 0);
+}
+
+void PatchBoundsBuilder::add(int first, const MouthDbView& images) {
+  const Grid& g = b_.grid_;
+  const int N = b_.count_, cx = g.cols + 1, cy = g.rows + 1;
+  if (images.width != g.width || images.height != g.height || first < 0 || images.count < 0 ||
+      first + images.count > N || (images.count > 0 && images.rgba == nullptr))
+    throw std::invalid_argument("patch bounds: images out of range or of another size");
+  auto* cells = reinterpret_cast<uint32_t*>(b_.own_.data() + PatchBounds::order_bytes_for(g.width, g.height, N));
+  // Packed cell sums and exact totals, [cell][image], image by image.
+  parallel_for(images.count, threads_, [&](int k) {
+    const int i = first + k;
     std::vector<int16_t> mine(size_t(cx) * size_t(cy) * 3);
-    cell_sums(db.image(i), db.width, cx, cy, mine.data());
-    for (size_t k = 0; k < size_t(cx) * size_t(cy); ++k) {
-      const uint32_t sr = uint32_t(mine[k * 3]), sg = uint32_t(mine[k * 3 + 1]), sb = uint32_t(mine[k * 3 + 2]);
-      cells[k * size_t(N) + size_t(i)] = (sr >> 2) | (sg >> 2) << 10 | (sb >> 2) << 20;
-      totals[k * size_t(N) + size_t(i)] = uint16_t(sr + sg + sb);
+    cell_sums(images.image(k), g.width, cx, cy, mine.data());
+    for (size_t c = 0; c < size_t(cx) * size_t(cy); ++c) {
+      const uint32_t sr = uint32_t(mine[c * 3]), sg = uint32_t(mine[c * 3 + 1]), sb = uint32_t(mine[c * 3 + 2]);
+      cells[c * size_t(N) + size_t(i)] = (sr >> 2) | (sg >> 2) << 10 | (sb >> 2) << 20;
+      totals_[c * size_t(N) + size_t(i)] = uint16_t(sr + sg + sb);
     }
+    seen_[size_t(i)] = 1;
   });
-  parallel_for(g.rows, threads, [&](int r) {
+}
+
+PatchBounds PatchBoundsBuilder::finish() {
+  const Grid& g = b_.grid_;
+  const int N = b_.count_, cx = g.cols + 1;
+  if (std::find(seen_.begin(), seen_.end(), uint8_t(0)) != seen_.end())
+    throw std::invalid_argument("patch bounds: not every image was added");
+  auto* order = reinterpret_cast<PatchBoundEntry*>(b_.own_.data());
+  parallel_for(g.rows, threads_, [&](int r) {
     std::vector<int32_t> t(static_cast<size_t>(N));
     for (int c = 0; c < g.cols; ++c) {
       std::fill(t.begin(), t.end(), 0);
       for (int k = 0; k < 4; ++k) {
-        const uint16_t* s = totals.data() + (size_t(r + k / 2) * size_t(cx) + size_t(c + k % 2)) * size_t(N);
+        const uint16_t* s = totals_.data() + (size_t(r + k / 2) * size_t(cx) + size_t(c + k % 2)) * size_t(N);
         for (int i = 0; i < N; ++i) t[size_t(i)] += s[i];
       }
       PatchBoundEntry* e = order + (size_t(r) * size_t(g.cols) + size_t(c)) * size_t(N);
@@ -102,7 +134,18 @@ PatchBounds PatchBounds::compute(const MouthDbView& db, int threads) {
       std::sort(e, e + N, entry_less);
     }
   });
-  return b;
+  totals_ = {};
+  return std::move(b_);
+}
+
+PatchBounds patch_bounds_of(const MouthDb& db, int threads) {
+  if (db.bounds != nullptr && db.bounds_version == kPatchBoundsVersion &&
+      db.bounds_bytes == PatchBounds::bytes_for(db.width, db.height, db.count()))
+    return PatchBounds::wrap(db.width, db.height, db.count(), db.bounds, db.mapping);
+  if (db.data() == nullptr && db.count() > 0)
+    throw std::invalid_argument("patch bounds: " + db.dir.string() +
+                                ": no images in memory and no usable bound tables in the pack");
+  return PatchBounds::compute(view(db), threads);
 }
 
 PatchBounds PatchBounds::wrap(int width, int height, int count, const void* blob, std::shared_ptr<const void> keep) {

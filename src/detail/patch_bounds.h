@@ -46,6 +46,8 @@ constexpr int kPatchBoundsMaxImages = 65535;
 // Layout version of the table (stored beside it in a pack).
 constexpr uint32_t kPatchBoundsVersion = 1;
 
+class PatchBoundsBuilder;
+
 class PatchBounds {
  public:
   PatchBounds() = default;
@@ -95,6 +97,7 @@ class PatchBounds {
   std::string verify(const MouthDbView& db) const;
 
  private:
+  friend class PatchBoundsBuilder;
   Grid grid_;
   int count_ = 0;
   const PatchBoundEntry* order_ = nullptr;
@@ -102,5 +105,25 @@ class PatchBounds {
   std::vector<uint8_t> own_;  // both tables when computed here
   std::shared_ptr<const void> keep_;
 };
+
+// The tables built from images delivered in batches (a database streamed
+// onto the device: the host never holds it whole). add() must see every
+// image once, in any order; finish() sorts the order table.
+class PatchBoundsBuilder {
+ public:
+  PatchBoundsBuilder(int width, int height, int count, int threads = 0);
+  void add(int first, const MouthDbView& images);
+  PatchBounds finish();
+
+ private:
+  PatchBounds b_;
+  int threads_;
+  std::vector<uint16_t> totals_;  // exact cell totals R + G + B, [cell][image]
+  std::vector<uint8_t> seen_;
+};
+
+// The database's tables: mapped from its pack when the pack holds them (and
+// they are of this layout version and size), else computed from its images.
+PatchBounds patch_bounds_of(const MouthDb& db, int threads = 0);
 
 }  // namespace im

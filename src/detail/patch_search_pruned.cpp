@@ -98,6 +98,12 @@ PrunedPatchSearch::PrunedPatchSearch(const MouthDbView& db, PatchBounds bounds, 
 }
 
 PrunedPatchSearch::~PrunedPatchSearch() = default;
+
+std::vector<NnfEntry> PrunedPatchSearch::search_exhaustive(const uint8_t* query,
+                                                           const std::vector<PatchPos>& queries) const {
+  if (!dense_) throw std::logic_error("PrunedPatchSearch::search_exhaustive: built without the brute-force search");
+  return dense_->search(query, queries);
+}
 PrunedPatchSearch::PrunedPatchSearch(PrunedPatchSearch&&) noexcept = default;
 PrunedPatchSearch& PrunedPatchSearch::operator=(PrunedPatchSearch&&) noexcept = default;
 

@@ -90,6 +90,11 @@ class PrunedPatchSearch {
   std::vector<NnfEntry> search(const uint8_t* query, const std::vector<PatchPos>& queries,
                                const std::vector<NnfEntry>* previous = nullptr, PrunedStats* stats = nullptr) const;
 
+  // Brute force over all `queries` (the fallback's CpuPatchSearch; the
+  // same answer): for frames a SearchPolicy sends to brute force. Needs
+  // dense_fraction < 1 (std::logic_error otherwise).
+  std::vector<NnfEntry> search_exhaustive(const uint8_t* query, const std::vector<PatchPos>& queries) const;
+
   const PatchBounds& bounds() const { return bounds_; }
   // Bytes of the bound table.
   size_t bound_bytes() const { return bounds_.bytes(); }

@@ -71,6 +71,7 @@ struct VkPatchSearch::Impl {
   };
   std::unique_ptr<Pruning> pr;
   bool exhaustive = false;
+  bool last_pruned = false;  // whether the last recorded search pruned
   vk::Buffer no_flags;  // bound where the flags are unused
 
   Impl(vk::Context& c, int w, int h, int n, const std::function<void(const ImageSink&)>& produce, int ips)
@@ -287,8 +288,10 @@ struct VkPatchSearch::Impl {
                  {vk::Binding::buffer_of(partial), vk::Binding::buffer_of(qpos_b), vk::Binding::buffer_of(result),
                   vk::Binding::buffer_of(flags)},
                  &rpc, sizeof rpc, uint32_t((n_uq + PS_LOCAL_1D - 1) / PS_LOCAL_1D));
-    if (prune) {
-      // The field the next call's guesses read: this call's answers.
+    last_pruned = prune;
+    if (pr) {
+      // The field the next call's guesses read: this call's answers (also
+      // after a brute-force call, so that a later pruned one starts close).
       rec.fill(pr->field, 0);
       FieldPC fpc{int(n_uq), cols, 0, 0};
       rec.dispatch(*pr->field_k,
@@ -497,6 +500,17 @@ void VkPatchSearch::forget_previous() {
   if (impl_->pr) impl_->pr->has_prev = false;
 }
 size_t VkPatchSearch::bound_bytes() const { return impl_->pr ? impl_->pr->bytes : 0; }
+
+bool VkPatchSearch::record_read_counts(vk::Recorder& rec, std::vector<uint32_t>& flags, size_t n_queries) {
+  Impl& m = *impl_;
+  if (!m.pr || !m.last_pruned || n_queries == 0) {
+    flags.clear();
+    return false;
+  }
+  flags.resize(n_queries * 2);
+  rec.read_back(m.pr->flags, flags.data(), flags.size() * 4);
+  return true;
+}
 
 Rgba8Image VkPatchSearch::blend(const Rgba8Image& input, const std::vector<NnfEntry>& nnf,
                                 std::vector<uint8_t>* covered, double* gpu_ms) {

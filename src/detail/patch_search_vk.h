@@ -84,6 +84,10 @@ class VkPatchSearch {
   // `rec` before recording the next frame.
   void record_blend(vk::Recorder& rec, const vk::Buffer& frame, const std::vector<PatchPos>& queries,
                     const vk::Buffer& nnf, const vk::Buffer& out);
+  // After a pruned record_search of `n_queries`: their counts (per query,
+  // dense 0/1 and exact costs started) into `flags` when `rec` is submitted
+  // (one read-back). false (and `flags` empty) when that search did not prune.
+  bool record_read_counts(vk::Recorder& rec, std::vector<uint32_t>& flags, size_t n_queries);
 
   // The pruned exact search (issue 12; shaders/patch_prune.comp, whose CPU
   // reference is PrunedPatchSearch): uploads the database's bound table

@@ -393,7 +393,9 @@ MouthDb stream_mouth_db(const fs::path& path, int batch,
       if (b > a) ::madvise(reinterpret_cast<void*>(a), b - a, MADV_DONTNEED);
     }
     db.mapped = nullptr;
-    db.mapping.reset();
+    // The pack stays mapped only for its bound tables (the images' pages were
+    // dropped above): db.bounds points into it.
+    if (db.bounds == nullptr) db.mapping.reset();
     return db;
   }
   Problems p(Problems::Mode::kThrowFirst);
@@ -538,6 +540,12 @@ MouthDb load_mouth_db_pack(const std::filesystem::path& path) {
   if (!bad.empty()) throw InputError(where(path.string(), "header", bad));
   db.dir = path;
   db.mapped = pack->data();
+  const PackExtra extra = pack->extra();
+  if (extra.kind == kPackExtraPatchBounds) {
+    db.bounds = extra.data;
+    db.bounds_bytes = size_t(extra.bytes);
+    db.bounds_version = extra.version;
+  }
   db.mapping = pack;
   return db;
 }

@@ -47,6 +47,11 @@ struct MouthDb {
   // keeps alive (then rgba is empty).
   const uint8_t* mapped = nullptr;
   std::shared_ptr<const void> mapping;
+  // A pack's extra section when it holds the pruned search's bound tables
+  // (detail/patch_bounds.h reads them; kept alive by `mapping`), else null.
+  const void* bounds = nullptr;
+  size_t bounds_bytes = 0;
+  uint32_t bounds_version = 0;
 
   int count() const { return int(entries.size()); }
   size_t image_bytes() const { return size_t(width) * size_t(height) * 4; }
@@ -100,7 +105,8 @@ MouthDb load_mouth_db_manifest(const std::filesystem::path& dir_or_pack);
 // `images.rgba` is valid during the call only. A directory's images are
 // decoded batch by batch (in parallel within a batch); a pack's are its
 // mapping, released from memory (madvise) once handed over. Same checks and
-// InputErrors as load_mouth_db; returns the header (rgba empty, no mapping).
+// InputErrors as load_mouth_db; returns the header (rgba empty; no mapping
+// unless the pack has bound tables, which stay mapped for `bounds`).
 MouthDb stream_mouth_db(const std::filesystem::path& dir_or_pack, int batch,
                         const std::function<void(int first, const MouthDbView& images)>& sink);
 

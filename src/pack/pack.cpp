@@ -28,6 +28,10 @@ const char* pack_kind_name(PackKind k) {
 namespace {
 
 uint64_t header_sum(const PackHeader& h) { return XXH3_64bits(&h, offsetof(PackHeader, header_checksum)); }
+uint64_t extra_fields_sum(const PackHeader& h) {
+  return XXH3_64bits(reinterpret_cast<const uint8_t*>(&h) + offsetof(PackHeader, extra_offset),
+                     offsetof(PackHeader, extra_fields_checksum) - offsetof(PackHeader, extra_offset));
+}
 
 uint64_t round_up(uint64_t v, uint64_t a) { return (v + a - 1) / a * a; }
 
@@ -70,7 +74,7 @@ uint64_t pack_data_checksum(const uint8_t* data, uint64_t bytes) {
 }
 
 void write_pack(const fs::path& path, PackKind kind, const std::string& manifest, int width, int height, int count,
-                const uint8_t* pixels) {
+                const uint8_t* pixels, const PackExtra& extra) {
   const std::string ps = path.string();
   if (width <= 0 || height <= 0 || count <= 0)
     throw InputError(where(ps, "", "cannot pack an empty database"));
@@ -89,6 +93,14 @@ void write_pack(const fs::path& path, PackKind kind, const std::string& manifest
   h.manifest_checksum = XXH3_64bits(manifest.data(), manifest.size());
   h.data_checksum = pack_data_checksum(pixels, h.data_bytes);
   h.header_checksum = header_sum(h);
+  if (extra.bytes > 0) {
+    h.extra_offset = round_up(h.data_offset + h.data_bytes, kPackAlign);
+    h.extra_bytes = extra.bytes;
+    h.extra_checksum = pack_data_checksum(static_cast<const uint8_t*>(extra.data), extra.bytes);
+    h.extra_kind = extra.kind;
+    h.extra_version = extra.version;
+    h.extra_fields_checksum = extra_fields_sum(h);
+  }
 
   std::error_code ec;
   if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
@@ -102,6 +114,11 @@ void write_pack(const fs::path& path, PackKind kind, const std::string& manifest
     std::vector<uint8_t> pad(size_t(h.data_offset - h.manifest_offset - h.manifest_bytes), 0);
     write_all(fd, pad.data(), pad.size(), ps);
     write_all(fd, pixels, size_t(h.data_bytes), ps);
+    if (h.extra_bytes > 0) {
+      pad.assign(size_t(h.extra_offset - h.data_offset - h.data_bytes), 0);
+      write_all(fd, pad.data(), pad.size(), ps);
+      write_all(fd, extra.data, size_t(h.extra_bytes), ps);
+    }
     if (::fsync(fd) != 0) throw InputError(where(ps, "", "cannot flush: " + errno_text()));
   } catch (...) {
     ::close(fd);
@@ -181,7 +198,43 @@ std::shared_ptr<const Pack> Pack::open_any(const fs::path& path) {
     throw InputError(where(ps, "manifest.checksum", "manifest checksum mismatch (the file is damaged)"));
   if (pack_data_checksum(p->base_ + h.data_offset, h.data_bytes) != h.data_checksum)
     throw InputError(where(ps, "data.checksum", "image data checksum mismatch (the file is damaged)"));
+  const bool any_extra = h.extra_offset || h.extra_bytes || h.extra_checksum || h.extra_kind || h.extra_version ||
+                         h.extra_fields_checksum;
+  if (any_extra) {
+    if (extra_fields_sum(h) != h.extra_fields_checksum)
+      throw InputError(where(ps, "header.extra", "extra-section fields checksum mismatch (the file is damaged)"));
+    if (h.extra_offset % kPackAlign != 0 || h.extra_offset < h.data_offset + h.data_bytes || h.extra_offset > size ||
+        h.extra_bytes > size - h.extra_offset)
+      throw InputError(where(ps, "extra", "extra section outside the file (truncated?)"));
+    if (pack_data_checksum(p->base_ + h.extra_offset, h.extra_bytes) != h.extra_checksum)
+      throw InputError(where(ps, "extra.checksum", "extra section checksum mismatch (the file is damaged)"));
+  }
   return p;
+}
+
+PackExtra peek_pack_extra(const fs::path& path) {
+  PackExtra e;
+  PackHeader h{};
+  int fd = ::open(path.string().c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return e;
+  const ssize_t n = ::read(fd, &h, sizeof h);
+  ::close(fd);
+  if (n != ssize_t(sizeof h) || std::memcmp(h.magic, kPackMagic, 8) != 0 || extra_fields_sum(h) != h.extra_fields_checksum)
+    return e;
+  e.kind = h.extra_kind;
+  e.version = h.extra_version;
+  e.bytes = h.extra_bytes;
+  return e;
+}
+
+PackExtra Pack::extra() const {
+  PackExtra e;
+  if (h_.extra_bytes == 0) return e;
+  e.kind = h_.extra_kind;
+  e.version = h_.extra_version;
+  e.data = base_ + h_.extra_offset;
+  e.bytes = h_.extra_bytes;
+  return e;
 }
 
 std::string Pack::mismatch(size_t count, int width, int height) const {

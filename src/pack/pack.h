@@ -39,15 +39,30 @@ struct PackHeader {
   uint64_t data_offset, data_bytes;
   uint64_t manifest_checksum, data_checksum;
   uint64_t header_checksum;  // of the bytes before this field
-  uint8_t reserved[256 - 88];
+  // An optional extra section after the data (all zero: none), added without
+  // a version change: a build that does not know it ignores these bytes, and
+  // a version-1 pack written before it reads as having none. For a mouth
+  // database: the pruned search's bound tables (kind 1, detail/patch_bounds.h).
+  uint64_t extra_offset, extra_bytes, extra_checksum;  // checksum as the data's
+  uint32_t extra_kind, extra_version;
+  uint64_t extra_fields_checksum;  // XXH3-64 of the 32 bytes of extra_* above
+  uint8_t reserved[256 - 88 - 40];
 };
 #pragma pack(pop)
 static_assert(sizeof(PackHeader) == 256);
 
 // Writes a pack (temp file, then rename). `pixels` holds count * width *
 // height * 4 bytes. Throws InputError naming `path` when it cannot be written.
+// `extra` (optional): the extra section (a multiple of 4096 bytes from the
+// start of the file, after the data).
+struct PackExtra {
+  uint32_t kind = 0, version = 0;
+  const void* data = nullptr;
+  uint64_t bytes = 0;
+};
+constexpr uint32_t kPackExtraPatchBounds = 1;
 void write_pack(const std::filesystem::path& path, PackKind kind, const std::string& manifest, int width,
-                int height, int count, const uint8_t* pixels);
+                int height, int count, const uint8_t* pixels, const PackExtra& extra = {});
 
 // An open, verified pack: the file is mapped read-only for its lifetime.
 class Pack {
@@ -67,6 +82,8 @@ class Pack {
   PackKind kind() const { return PackKind(h_.kind); }
   std::string manifest() const;
   const uint8_t* data() const { return base_ + h_.data_offset; }
+  // The extra section (verified on open), or data nullptr and bytes 0.
+  PackExtra extra() const;
   // Empty when the stored manifest's image count and size (as the caller
   // parsed them) agree with the header, else the one-line reason.
   std::string mismatch(size_t count, int width, int height) const;
@@ -78,6 +95,12 @@ class Pack {
   const uint8_t* base_ = nullptr;
   size_t size_ = 0;
 };
+
+// The extra section's kind, version and size from the header alone (no
+// mapping, no checksum; data is null), for a cheap decision before a load
+// that verifies everything. All zero for a file that is not a pack or has
+// no extra section.
+PackExtra peek_pack_extra(const std::filesystem::path& path);
 
 // The data checksum as defined above (exposed for tests).
 uint64_t pack_data_checksum(const uint8_t* data, uint64_t bytes);

@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/problems.h"
+#include "detail/patch_bounds.h"
 #include "pack/pack.h"
 
 namespace im {
@@ -87,6 +88,28 @@ DbSummary check_db(const fs::path& path, Problems& p) {
       const std::string bad = pack->mismatch(size_t(db.count()), db.width, db.height);
       if (!bad.empty()) p.add(path.string(), "header", bad);
       s.detail = mouth_detail(db);
+      // The pruned search's bound tables, when packed: their checksum was
+      // verified on open; here their content against the images.
+      const PackExtra extra = pack->extra();
+      if (extra.kind == kPackExtraPatchBounds && bad.empty()) {
+        const size_t want = PatchBounds::bytes_for(int(h.width), int(h.height), int(h.count));
+        if (extra.version != kPatchBoundsVersion)
+          p.add(path.string(), "extra.version",
+                "bound tables of layout version " + std::to_string(extra.version) + ", this build reads version " +
+                    std::to_string(kPatchBoundsVersion) + " (they are computed at load instead; re-pack to store them)");
+        else if (extra.bytes != want)
+          p.add(path.string(), "extra.bytes",
+                "bound tables of " + std::to_string(extra.bytes) + " bytes, expected " + std::to_string(want));
+        else {
+          const MouthDbView v{int(h.width), int(h.height), int(h.count), pack->data()};
+          const std::string diff =
+              PatchBounds::wrap(v.width, v.height, v.count, extra.data, nullptr).verify(v);
+          if (!diff.empty()) p.add(path.string(), "extra", "bound tables do not match the images: " + diff);
+        }
+        char mb[64];
+        std::snprintf(mb, sizeof mb, "; bound tables %.1f MB", double(extra.bytes) / 1e6);
+        s.detail += mb;
+      }
     } else {
       TongueDb t = parse_tongue_manifest(pack->manifest(), fs::path(label), p);
       const std::string bad = pack->mismatch(size_t(t.image_count()), t.width, t.height);
@@ -129,7 +152,14 @@ DbSummary pack_db(const fs::path& dir, const fs::path& out) {
   s.kind = kind;
   if (kind == DbKind::kMouth) {
     MouthDb db = load_mouth_db(dir);
-    write_pack(out, PackKind::kMouthDb, manifest, db.width, db.height, db.count(), db.data());
+    // With the pruned search's bound tables, so that a pack loads them mapped.
+    const PatchBounds b = PatchBounds::compute(view(db));
+    PackExtra extra;
+    extra.kind = kPackExtraPatchBounds;
+    extra.version = kPatchBoundsVersion;
+    extra.data = b.blob();
+    extra.bytes = b.bytes();
+    write_pack(out, PackKind::kMouthDb, manifest, db.width, db.height, db.count(), db.data(), extra);
     s.images = db.count();
     s.width = db.width;
     s.height = db.height;

@@ -58,7 +58,7 @@ void run_detail(const DetailJob& a, const Say& say) {
   const MouthDb db = load_mouth_db(a.mouth_db);
   std::unique_ptr<vk::Context> ctx;
   if (!a.cpu) ctx = std::make_unique<vk::Context>(context_options(a.device));
-  Detailer det(ctx.get(), db, a.cpu ? Backend::Cpu : Backend::Vulkan);
+  Detailer det(ctx.get(), db, a.cpu ? Backend::Cpu : Backend::Vulkan, a.search);
   tell(say, format("innermouth detail: %d database images %dx%d on %s (%.0f ms to load)", db.count(), db.width,
                    db.height, ctx ? ctx->device_name().c_str() : "CPU",
                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()));

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 
+#include "detail/search_policy.h"
 #include "core/image.h"
 #include "pipeline/progress.h"
 
@@ -18,6 +19,7 @@ struct DetailJob {
   std::filesystem::path before_after;  // optional, single image: input | output side by side
   bool seamless = true;
   bool cpu = false;  // the CPU references instead of Vulkan
+  SearchMode search = SearchMode::Auto;  // the exact search (detail/search_policy.h)
   std::string device;
 };
 

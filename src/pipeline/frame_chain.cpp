@@ -9,6 +9,8 @@
 #include "composite/mouth_warp_check.h"
 #include "composite/mouth_warp_vk.h"
 #include "detail/grid.h"
+#include "detail/patch_bounds.h"
+#include "pack/pack.h"
 #include "detail/patch_search_vk.h"
 #include "detail/poisson.h"
 #include "detail/poisson_vk.h"
@@ -19,7 +21,10 @@ namespace im::pipeline {
 
 struct FrameChain::Impl {
   vk::Context& ctx;
-  int W, H;
+  int W, H, N = 0;
+  // Only while the path constructor runs (filled inside `search`'s
+  // construction, so declared before it).
+  PatchBounds bounds;
   VkPatchSearch search;
   VkPoisson poisson;
   composite::VkMouthWarp warp;
@@ -28,16 +33,37 @@ struct FrameChain::Impl {
   // crop, the NNF, the blend, the Poisson's result, the pasted frame and alpha.
   vk::Buffer raster, crop_mask, crop, nnf, blended, detailed, out, alpha;
 
-  Impl(vk::Context& c, const MouthDb& db)
-      : ctx(c), W(db.width), H(db.height), search(c, im::view(db)), poisson(c), warp(c), rec(c, 64) {
+  SearchPolicy policy;
+
+  Impl(vk::Context& c, const MouthDb& db, SearchMode mode)
+      : ctx(c), W(db.width), H(db.height), N(db.count()), search(c, im::view(db)), poisson(c), warp(c), rec(c, 64),
+        policy(mode) {
     rec.keep_history(true);
+    if (mode != SearchMode::Exhaustive) search.use_bounds(patch_bounds_of(db));
   }
-  Impl(vk::Context& c, const MouthDb& head, const std::filesystem::path& path)
-      : ctx(c), W(head.width), H(head.height),
+  // Streamed: the bound tables from the pack when it has them, else built
+  // from the images as they pass (the host never holds the database whole).
+  Impl(vk::Context& c, const MouthDb& head, const std::filesystem::path& path, SearchMode mode)
+      : ctx(c), W(head.width), H(head.height), N(head.count()),
         search(c, head.width, head.height, head.count(),
-               [&](const VkPatchSearch::ImageSink& sink) { stream_mouth_db(path, 64, sink); }),
-        poisson(c), warp(c), rec(c, 64) {
+               [&](const VkPatchSearch::ImageSink& sink) {
+                 std::unique_ptr<PatchBoundsBuilder> builder;
+                 const PackExtra extra = peek_pack_extra(path);
+                 const bool packed = extra.kind == kPackExtraPatchBounds && extra.version == kPatchBoundsVersion &&
+                                     extra.bytes == PatchBounds::bytes_for(head.width, head.height, head.count());
+                 if (mode != SearchMode::Exhaustive && !packed)
+                   builder = std::make_unique<PatchBoundsBuilder>(head.width, head.height, head.count());
+                 MouthDb streamed = stream_mouth_db(path, 64, [&](int first, const MouthDbView& images) {
+                   if (builder) builder->add(first, images);
+                   sink(first, images);
+                 });
+                 if (builder) bounds = builder->finish();
+                 else if (mode != SearchMode::Exhaustive) bounds = patch_bounds_of(streamed);
+               }),
+        poisson(c), warp(c), rec(c, 64), policy(mode) {
     rec.keep_history(true);
+    if (mode != SearchMode::Exhaustive) search.use_bounds(bounds);
+    bounds = PatchBounds();
   }
 
   void fit(vk::Buffer& b, size_t bytes, VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT) {
@@ -56,9 +82,10 @@ struct FrameChain::Impl {
   }
 };
 
-FrameChain::FrameChain(vk::Context& ctx, const MouthDb& db) : impl_(std::make_unique<Impl>(ctx, db)) {}
-FrameChain::FrameChain(vk::Context& ctx, const std::filesystem::path& db)
-    : impl_(std::make_unique<Impl>(ctx, load_mouth_db_manifest(db), db)) {}
+FrameChain::FrameChain(vk::Context& ctx, const MouthDb& db, SearchMode search)
+    : impl_(std::make_unique<Impl>(ctx, db, search)) {}
+FrameChain::FrameChain(vk::Context& ctx, const std::filesystem::path& db, SearchMode search)
+    : impl_(std::make_unique<Impl>(ctx, load_mouth_db_manifest(db), db, search)) {}
 FrameChain::~FrameChain() = default;
 int FrameChain::width() const { return impl_->W; }
 int FrameChain::height() const { return impl_->H; }
@@ -110,6 +137,7 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
   r.clear_history();
   const int submits0 = r.submits(), downloads0 = r.downloads();
   std::vector<uint8_t> box_px, box_alpha;  // the paste's region, read back
+  std::vector<uint32_t> counts;            // the pruned search's, per query (dense, evaluated)
   try {
     m.upload(m.raster, raster.px.data(), raster.px.size());
     {
@@ -119,7 +147,9 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
     }
     r.timestamp("crop");
     m.warp.record_crop(r, m.raster, w, h, m.crop, a);
+    if (m.search.bound_bytes() > 0) m.search.set_exhaustive(!m.policy.prune_next());
     m.search.record_search(r, m.crop, queries, m.nnf);
+    m.search.record_read_counts(r, counts, queries.size());
     m.search.record_blend(r, m.crop, queries, m.nnf, m.blended);
     const vk::Buffer* detailed = &m.blended;
     if (opt.seamless) {
@@ -162,6 +192,16 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
   res.submits = r.submits() - submits0;
   res.downloads = r.downloads() - downloads0;
   DetailStats& d = res.detail;
+  d.pruned = !counts.empty();
+  for (size_t k = 0; k < counts.size() / 2; ++k) {
+    const PatchPos& q = queries[k];
+    d.candidates += uint64_t(std::min(g.rows - 1, q.row + kRadius) - std::max(0, q.row - kRadius) + 1) *
+                    uint64_t(std::min(g.cols - 1, q.col + kRadius) - std::max(0, q.col - kRadius) + 1) *
+                    uint64_t(m.N);
+    d.dense_queries += counts[2 * k];
+    d.evaluated += counts[2 * k + 1];
+  }
+  m.policy.observe(d.pruned, queries.size(), d.dense_queries);
   d.search_gpu_ms = r.history_ms("search") + r.history_ms("reduce");
   d.blend_gpu_ms = r.history_ms("blend");
   d.poisson_gpu_ms = r.history_ms("poisson");

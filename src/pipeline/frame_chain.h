@@ -32,8 +32,9 @@
 //
 // Per frame, seamless: submits = Poisson batches + 1 (2 on every frame
 // measured: one batch of 3 V-cycles), downloads = batches + 2 (the slots of
-// each batch, a few hundred bytes; the box's pixels; its alpha); without
-// seamless one submit and 2 downloads. On unified memory (lavapipe) the
+// each batch, a few hundred bytes; the box's pixels; its alpha), + 1 when the
+// search pruned (its per-query counts, 8 bytes a query); without seamless one
+// submit and 2 downloads (+ 1). On unified memory (lavapipe) the
 // downloads are reads of the mapped buffers after the wait
 // (vk::Recorder::read_back), not copies. Not thread-safe (one queue, kept
 // buffers).
@@ -58,10 +59,14 @@ class FrameChain {
  public:
   // Uploads the database once (the MouthDb may be destroyed after) and
   // creates the kernels.
-  FrameChain(vk::Context& ctx, const MouthDb& db);
+  // `search`: the exact search's mode (detail/search_policy.h); with auto
+  // or pruned the bound tables come from the pack or are computed (from the
+  // images as they stream, for the path constructor), and a pruned frame
+  // reads its counts back (one more download).
+  FrameChain(vk::Context& ctx, const MouthDb& db, SearchMode search = SearchMode::Auto);
   // The same from a database directory or pack streamed onto the device
   // (mouthdb's stream_mouth_db): the host never holds it whole.
-  FrameChain(vk::Context& ctx, const std::filesystem::path& db);
+  FrameChain(vk::Context& ctx, const std::filesystem::path& db, SearchMode search = SearchMode::Auto);
   ~FrameChain();
   FrameChain(const FrameChain&) = delete;
   FrameChain& operator=(const FrameChain&) = delete;

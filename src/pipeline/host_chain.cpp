@@ -23,7 +23,8 @@ struct HostChain::Impl {
   // detailed image, the pasted frame and its alpha.
   vk::Buffer frame, mask, db_image, db_mask, db_in, out, alpha;
 
-  Impl(vk::Context* c, const MouthDb& db) : ctx(c), det(c, db, c ? Backend::Vulkan : Backend::Cpu) {
+  Impl(vk::Context* c, const MouthDb& db, SearchMode search)
+      : ctx(c), det(c, db, c ? Backend::Vulkan : Backend::Cpu, search) {
     if (c) {
       warp = std::make_unique<composite::VkMouthWarp>(*c);
       rec = std::make_unique<vk::Recorder>(*c, 4);
@@ -88,7 +89,8 @@ struct HostChain::Impl {
   }
 };
 
-HostChain::HostChain(vk::Context* ctx, const MouthDb& db) : impl_(std::make_unique<Impl>(ctx, db)) {}
+HostChain::HostChain(vk::Context* ctx, const MouthDb& db, SearchMode search)
+    : impl_(std::make_unique<Impl>(ctx, db, search)) {}
 HostChain::~HostChain() = default;
 int HostChain::width() const { return impl_->det.width(); }
 int HostChain::height() const { return impl_->det.height(); }

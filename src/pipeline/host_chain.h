@@ -29,7 +29,8 @@ class HostChain {
  public:
   // `ctx` null: the CPU references; `db` must then outlive the chain (the
   // CPU search reads it in place).
-  HostChain(vk::Context* ctx, const MouthDb& db);
+  // `search`: the exact search's mode (detail/search_policy.h).
+  HostChain(vk::Context* ctx, const MouthDb& db, SearchMode search = SearchMode::Auto);
   ~HostChain();
   HostChain(const HostChain&) = delete;
   HostChain& operator=(const HostChain&) = delete;

@@ -240,6 +240,7 @@ void write_render_json(const fs::path& out, const RunKey& key, const RenderJob& 
   j["options"]["frames"] = job.frames.empty() ? "all" : job.frames;
   j["options"]["video"] = job.video.string();
   j["options"]["audio"] = job.audio.string();
+  j["options"]["search"] = search_mode_name(job.search);  // not in the key: every mode gives the same frames
   j["animation"] = {{"frames", anim.frames()}, {"fps", anim.fps()}};
   j["device"] = {{"name", ctx.device_name()}, {"driver_version", ctx.props().driverVersion},
                  {"api_version", {VK_API_VERSION_MAJOR(ctx.props().apiVersion), VK_API_VERSION_MINOR(ctx.props().apiVersion),
@@ -308,6 +309,14 @@ void detail_frame(preview::SceneFrame& sf, FrameChain* chain, HostChain* host, b
   st["poisson_cycles"] = ds.poisson_iterations;
   st["poisson_error_estimate"] = ds.poisson_error_estimate;
   st["poisson_unknowns"] = ds.poisson_unknowns;
+  // The exact search this frame ran (detail/search_policy.h) and, when it
+  // pruned, the share of candidates it costed exactly and the queries that
+  // fell back to brute force.
+  st["search"] = ds.pruned ? "pruned" : "exhaustive";
+  if (ds.pruned) {
+    st["search_evaluated_fraction"] = ds.candidates ? double(ds.evaluated) / double(ds.candidates) : 0.0;
+    st["search_dense_queries"] = ds.dense_queries;
+  }
 }
 
 // A call the validation layer reports (a buffer of size 0,
@@ -369,10 +378,10 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
     int w = 0, h = 0;
     if (job.cpu) {  // the CPU search reads the database in place: it stays loaded
       db = std::make_unique<MouthDb>(load_mouth_db(files.mouth_db));
-      host = std::make_unique<HostChain>(nullptr, *db);
+      host = std::make_unique<HostChain>(nullptr, *db, job.search);
       w = host->width(), h = host->height();
     } else {  // the database streamed onto the device, never whole on the host
-      chain = std::make_unique<FrameChain>(ctx, files.mouth_db);
+      chain = std::make_unique<FrameChain>(ctx, files.mouth_db, job.search);
       w = chain->width(), h = chain->height();
     }
     if (w != in->db_width || h != in->db_height)

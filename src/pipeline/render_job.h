@@ -26,6 +26,7 @@
 #include <functional>
 #include <string>
 
+#include "detail/search_policy.h"
 #include "pipeline/inputs.h"
 #include "pipeline/progress.h"
 #include "preview/scene.h"
@@ -50,6 +51,9 @@ struct RenderJob {
   FrameFormat format = FrameFormat::Png;
   std::filesystem::path video;  // empty: no video
   bool cpu = false;  // the CPU references for crop, search, blend, Poisson and paste (the raster stays on Vulkan)
+  // The exact search: auto, pruned or exhaustive (detail/search_policy.h).
+  // The same frames whichever: not part of the run key.
+  SearchMode search = SearchMode::Auto;
   std::string device;
   int threads = 0;     // host threads writing files (0: one per core, at most 4); never changes a byte
   bool force = false;  // remove frames of another render from OUT first
