@@ -127,15 +127,17 @@ void bench_workload(const Options& opt, vk::Context& ctx, const pipeline::Search
       t = Clock::now();
       auto got = pruned.search(f.crop.px.data(), f.queries, prev.empty() ? nullptr : &prev, r == 0 ? &st : nullptr);
       pr_ms.push_back(ms_since(t));
-      t = Clock::now();
-      gpu.set_exhaustive(true);
-      const auto vgot = gpu.search(f.crop.px.data(), f.queries);
-      vk_ms.push_back(ms_since(t));
+      // Pruned first: its previous field is the previous frame's (the
+      // brute-force call after it also leaves its answer in the field).
       t = Clock::now();
       gpu.set_exhaustive(false);
       VkSearchTiming vt;
       const auto vpgot = gpu.search(f.crop.px.data(), f.queries, &vt);
       vkp_ms.push_back(ms_since(t));
+      t = Clock::now();
+      gpu.set_exhaustive(true);
+      const auto vgot = gpu.search(f.crop.px.data(), f.queries);
+      vk_ms.push_back(ms_since(t));
       if (r == 0) {
         vst.candidates += vt.candidates, vst.evaluated += vt.evaluated, vst.dense_queries += vt.dense_queries;
         vst.queries += f.queries.size();
@@ -272,6 +274,35 @@ void bench_patch_search(const Options& opt, nlohmann::json& results, double peak
                       median(cpu_ms) / median(pr_ms));
         print(rp, extra);
         results.push_back(rp);
+        // The same on Vulkan: the pruned kernel, then brute force for the
+        // queries it leaves, beside the brute-force kernel alone.
+        gpu.use_bounds(pruned.bounds());
+        gpu.search(query.data(), qs);  // warm-up (JIT compiles)
+        std::vector<double> vb_ms, vp_ms;
+        VkSearchTiming vt;
+        for (int r = 0; r < opt.reps; ++r) {
+          gpu.set_exhaustive(true);
+          auto t0 = Clock::now();
+          gpu.search(query.data(), qs);
+          vb_ms.push_back(ms_since(t0));
+          gpu.set_exhaustive(false);
+          gpu.forget_previous();
+          t0 = Clock::now();
+          auto c = gpu.search(query.data(), qs, &vt);
+          vp_ms.push_back(ms_since(t0));
+          if (r == 0 && !(c == ref)) throw std::runtime_error("patch-search: Vulkan pruned and brute-force results differ");
+        }
+        auto rvp = row("vulkan-pruned", ctx.device_name(), n, qs.size(), cands, median(vp_ms), peak);
+        rvp["evaluated_fraction"] = double(vt.evaluated) / double(std::max<uint64_t>(1, vt.candidates));
+        rvp["dense_queries"] = vt.dense_queries;
+        rvp["brute_force_ms_same_run"] = median(vb_ms);
+        rvp["vs_brute_force"] = median(vb_ms) / median(vp_ms);
+        std::snprintf(extra, sizeof extra, "  (%.3f evaluated, %.2fx brute force: %.1f ms in this loop)",
+                      double(vt.evaluated) / double(std::max<uint64_t>(1, vt.candidates)), median(vb_ms) / median(vp_ms),
+                      median(vb_ms));
+        print(rvp, extra);
+        results.push_back(rvp);
+        gpu.set_exhaustive(true);
       }
 
       // OpenCV: matchTemplate of each query patch over its 18x18 window in

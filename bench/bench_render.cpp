@@ -88,11 +88,12 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
   const fs::path cli = fs::canonical("/proc/self/exe").parent_path() / "innermouth";
   const std::string frames = opt.quick ? "40-51" : "";
   const std::string size = std::to_string(width) + "x" + std::to_string(height);
-  auto args = [&](const fs::path& out, bool detail) {
+  auto args = [&](const fs::path& out, bool detail, bool exhaustive = false) {
     std::vector<std::string> a = {cli.string(), "render", "--dataset", ds.string(), "--view", "33,0", "--size", size,
                                   "--out", out.string(), "-q"};
     if (!frames.empty()) a.insert(a.end(), {"--frames", frames});
     if (!detail) a.push_back("--no-detail");
+    if (exhaustive) a.push_back("--exhaustive");
     if (!opt.device.empty()) a.insert(a.end(), {"--device", opt.device});
     return a;
   };
@@ -108,7 +109,16 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
     if (e.code != 0) throw std::runtime_error("render failed (exit " + std::to_string(e.code) + "): " + tail(tmp / "full.log"));
     const Child r = run_child(args(raster, false), tmp / "raster.log");
     if (r.code != 0) throw std::runtime_error("render --no-detail failed: " + tail(tmp / "raster.log"));
+    // The same render with the brute-force search on every frame (issue 12:
+    // the default search's gain, same run conditions).
+    const fs::path brute = tmp / ("exhaustive-" + std::to_string(rep));
+    const Child x = run_child(args(brute, true, true), tmp / "exhaustive.log");
+    if (x.code != 0) throw std::runtime_error("render --exhaustive failed: " + tail(tmp / "exhaustive.log"));
+    const nlohmann::json xj = read_json(brute / "render.json");
+    const double brute_fps = double(xj["frames"].size()) / xj["this_run"]["seconds"].get<double>();
     const nlohmann::json fj = read_json(full / "render.json"), rj = read_json(raster / "render.json");
+    int pruned_frames = 0;
+    for (const auto& f : fj["frames"]) pruned_frames += f["stats"].value("search", "") == "pruned";
 
     // Per-stage device time (medians over frames) and the frame loop's wall time.
     const char* stages[] = {"raster_gpu_ms", "chain_gpu_ms", "crop_gpu_ms", "search_gpu_ms", "blend_gpu_ms",
@@ -176,6 +186,9 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
                 raster_fps, median(detail_ms), 1000.0 / std::max(1e-9, median(detail_ms)), median(searched));
     std::printf("  peak RSS %.0f MB = %.2fx the database's RGBA size (%.0f MB); raster-only run %.0f MB\n", e.max_rss_mb,
                 e.max_rss_mb / db_mb, db_mb, r.max_rss_mb);
+    std::printf("  search: default (auto; %d of %d frames pruned) %.2f frames/s, --exhaustive %.2f frames/s (%.2fx); "
+                "peak RSS %.0f MB with --exhaustive\n",
+                pruned_frames, n, n / loop_s, brute_fps, (n / loop_s) / brute_fps, x.max_rss_mb);
     results.push_back({{"bench", "render"},
                        {"size", size},
                        {"N", N},
@@ -194,7 +207,10 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
                        {"peak_rss_mb", e.max_rss_mb},
                        {"db_rgba_mb", db_mb},
                        {"peak_rss_over_db", e.max_rss_mb / db_mb},
-                       {"raster_only_peak_rss_mb", r.max_rss_mb}});
+                       {"raster_only_peak_rss_mb", r.max_rss_mb},
+                       {"fps_exhaustive", brute_fps},
+                       {"pruned_frames", pruned_frames},
+                       {"exhaustive_peak_rss_mb", x.max_rss_mb}});
   }
 }
 

@@ -167,14 +167,15 @@ void main() {
   {
     int h = int(isqrt(108u * best_cost));
     uint in_window = 0u;
-    for (int r = r0; r <= r1; ++r)
-      for (int c = c0; c <= c1; ++c) {
+    uint limit = min(uint(pc.max_window), (cands * uint(pc.dense_q10)) / 1024u);  // over it: brute force
+    for (int r = r0; r <= r1 && in_window <= limit; ++r)
+      for (int c = c0; c <= c1 && in_window <= limit; ++c) {
         int pbase = (r * pc.cols + c) * N;
         int lo = lower_t(pbase, 0, N, max(0, qt - h));
         int hi = lower_t(pbase, lo, N, qt + h + 1);
         in_window += uint(hi - lo);
       }
-    if (in_window * 1024u > cands * uint(pc.dense_q10) || in_window > uint(pc.max_window)) {
+    if (in_window > limit) {
       flags[qi] = uvec2(1u, evaluated + cands);
       return;
     }

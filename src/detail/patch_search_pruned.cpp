@@ -121,7 +121,7 @@ std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std:
                                   std::to_string(g.rows) + " grid");
   const size_t pitch = size_t(W) * 4;
   // The dense rule in integers, as the Vulkan kernel has it.
-  const uint64_t dense_q10 = uint64_t(std::clamp(opt_.dense_fraction, 0.0, 64.0) * 1024.0 + 0.5);
+  const uint64_t dense_q10 = uint64_t(std::clamp(opt_.dense_fraction, 0.0, 1.0) * 1024.0 + 0.5);
 
   // The previous field by grid position.
   std::vector<int32_t> prev_at;
@@ -218,14 +218,17 @@ std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std:
       {
         const int64_t h = isqrt(108 * uint64_t(best.cost));
         uint64_t in_window = 0;
-        for (int r = r0; r <= r1; ++r)
-          for (int c = c0; c <= c1; ++c) {
+        // The sum stops once it is over the limit (the same decision, fewer
+        // binary searches where the window is wide).
+        auto over = [&] { return in_window * 1024 > cands * dense_q10 || in_window > PS_PRUNE_MAX_WINDOW; };
+        for (int r = r0; r <= r1 && !(dense_ && over()); ++r)
+          for (int c = c0; c <= c1 && !(dense_ && over()); ++c) {
             const PatchBoundEntry* e = bounds_.at(c, r);
             const PatchBoundEntry* lo = std::lower_bound(e, e + N, int32_t(std::max<int64_t>(0, q.t - h)), by_t);
             const PatchBoundEntry* hi = std::lower_bound(lo, e + N, int32_t(std::min<int64_t>(65536, q.t + h + 1)), by_t);
             in_window += uint64_t(hi - lo);
           }
-        if (dense_ && (in_window * 1024 > cands * dense_q10 || in_window > PS_PRUNE_MAX_WINDOW)) {
+        if (dense_ && over()) {
           is_dense[n] = 1;
           ++st.dense_queries;
           st.evaluated += cands;

@@ -347,7 +347,7 @@ struct VkPatchSearch::Impl {
     p->order_view = vk::BufferView(ctx, p->order, VK_FORMAT_R32_UINT, 0, order_bytes);
     p->cells_view = vk::BufferView(ctx, p->cells, VK_FORMAT_R32_UINT, 0, cell_bytes);
     p->field = vk::Buffer(ctx, size_t(cols) * size_t(rows) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-    p->dense_q10 = int(std::clamp(dense_fraction, 0.0, 64.0) * 1024.0 + 0.5);
+    p->dense_q10 = int(std::clamp(dense_fraction, 0.0, 1.0) * 1024.0 + 0.5);
     p->bytes = order_bytes + cell_bytes;
     pr = std::move(p);
   }
