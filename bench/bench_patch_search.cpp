@@ -258,10 +258,15 @@ void bench_patch_search(const Options& opt, nlohmann::json& results, double peak
       // The pruned search on the same random work: its worst case (the
       // bounds prune nothing; most queries fall back to brute force).
       {
-        std::vector<double> pr_ms;
+        // Brute force and pruned alternately in one loop (the machine is
+        // noisy: a ratio is only worth something side by side).
+        std::vector<double> pr_ms, cb_ms;
         PrunedStats st;
         for (int r = 0; r < opt.reps; ++r) {
           auto t0 = Clock::now();
+          cpu.search(query.data(), qs);
+          cb_ms.push_back(ms_since(t0));
+          t0 = Clock::now();
           auto c = pruned.search(query.data(), qs, nullptr, r == 0 ? &st : nullptr);
           pr_ms.push_back(ms_since(t0));
           if (r == 0 && !(c == ref)) throw std::runtime_error("patch-search: pruned and brute-force results differ");
@@ -269,9 +274,10 @@ void bench_patch_search(const Options& opt, nlohmann::json& results, double peak
         auto rp = row("cpu-pruned", "CPU pruned", n, qs.size(), cands, median(pr_ms), peak);
         rp["evaluated_fraction"] = st.fraction();
         rp["dense_queries"] = st.dense_queries;
-        rp["vs_brute_force"] = median(cpu_ms) / median(pr_ms);
-        std::snprintf(extra, sizeof extra, "  (%.3f evaluated, %.2fx brute force)", st.fraction(),
-                      median(cpu_ms) / median(pr_ms));
+        rp["brute_force_ms_same_run"] = median(cb_ms);
+        rp["vs_brute_force"] = median(cb_ms) / median(pr_ms);
+        std::snprintf(extra, sizeof extra, "  (%.3f evaluated, %.2fx brute force: %.1f ms in this loop)", st.fraction(),
+                      median(cb_ms) / median(pr_ms), median(cb_ms));
         print(rp, extra);
         results.push_back(rp);
         // The same on Vulkan: the pruned kernel, then brute force for the

@@ -4,8 +4,9 @@
 // (src/detail/patch_search_pruned.h, its CPU reference), so the answer and
 // the count of costed candidates equal it.
 //  (1) guesses: the previous field at this patch and at its 4 neighbours
-//      shifted one patch toward it, then image s * N / 8 (s = 0..7) at this
-//      patch; each checked and re-costed exactly;
+//      shifted one patch toward it, then image 0 at this patch; each checked
+//      and re-costed exactly (images s * N / 8, s = 1..7, at this patch
+//      follow the window check, for a query that is walked);
 //  (2) the window: per position, the order entries with (Tq - T)^2 <=
 //      108 best; more than dense_q10 / 1024 of the candidates (or more than
 //      max_window, far below lavapipe's silent 65,535-iteration loop cut) and
@@ -155,13 +156,7 @@ void main() {
       try_guess(e.x, e.z - nb[k].y, e.y - nb[k].x, r0, r1, c0, c1);
     }
   }
-  int last = -1;
-  [[unroll]] for (int s = 0; s < 8; ++s) {
-    int i = (s * N) / 8;
-    if (i == last) continue;
-    last = i;
-    try_guess(i, qp.y, qp.x, r0, r1, c0, c1);
-  }
+  try_guess(0, qp.y, qp.x, r0, r1, c0, c1);  // sample 0: image 0 here
 
   // (2) The window.
   {
@@ -179,6 +174,14 @@ void main() {
       flags[qi] = uvec2(1u, evaluated + cands);
       return;
     }
+  }
+  // The other 7 samples, only for a query that will be walked.
+  int last = 0;
+  [[unroll]] for (int s = 1; s < 8; ++s) {
+    int i = (s * N) / 8;
+    if (i == last) continue;
+    last = i;
+    try_guess(i, qp.y, qp.x, r0, r1, c0, c1);
   }
 
   // (3) The walk, outward from Tq, nearer side first; the entries next on

@@ -85,6 +85,25 @@ TEST_F(CliTest, CpuBackendGivesTheSameResult) {
   EXPECT_TRUE(read_image(tmp("g.png")).px == read_image(tmp("c.png")).px);
 }
 
+// The search modes (docs/detail.md, "Pruned search") give the same NNF and
+// image on both backends; --exhaustive contradicting --search is exit 2.
+TEST_F(CliTest, SearchModesGiveTheSameResult) {
+  ASSERT_EQ(run(base_args() + " --no-seamless -q --exhaustive --out " + tmp("e.png") + " --nnf " + tmp("e.csv")).code, 0);
+  for (const char* m : {"pruned", "auto"})
+    for (const char* backend : {"", " --cpu"}) {
+      const std::string name = std::string(m) + (*backend ? "-cpu" : "");
+      Result r = run(base_args() + " --no-seamless -q --search " + m + backend + " --out " + tmp(name + ".png") +
+                     " --nnf " + tmp(name + ".csv"));
+      ASSERT_EQ(r.code, 0) << name << ": " << r.err;
+      EXPECT_EQ(slurp(tmp("e.csv")), slurp(tmp(name + ".csv"))) << name;
+      EXPECT_TRUE(read_image(tmp("e.png")).px == read_image(tmp(name + ".png")).px) << name;
+    }
+  Result bad = run(base_args() + " -q --exhaustive --search pruned --out " + tmp("x.png"));
+  EXPECT_EQ(bad.code, 2) << bad.err;
+  bad = run(base_args() + " -q --search fastest --out " + tmp("x.png"));
+  EXPECT_EQ(bad.code, 2) << bad.err;
+}
+
 TEST_F(CliTest, SeamlessChangesOnlyTheMask) {
   Result r = run(base_args() + " --out " + tmp("s.png") + " --before-after " + tmp("ba.png"));
   ASSERT_EQ(r.code, 0) << r.err;

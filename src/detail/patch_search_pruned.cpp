@@ -200,18 +200,17 @@ std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std:
           try_guess(e.image, int64_t(e.src_row) - nb[1], int64_t(e.src_col) - nb[0]);
         }
       }
-      for (int s = 0, last = -1; s < kSampleImages; ++s) {
-        const int i = int(int64_t(s) * N / kSampleImages);
-        if (i == last) continue;
-        last = i;
-        try_guess(i, qp.row, qp.col);
-      }
-      for (int k = 0; k < n_guesses; ++k) {
-        const Guess& e = guesses[k];
-        if (e.i == best.image && e.r == best.row && e.c == best.col) continue;
-        ++st.evaluated;
-        best.offer(ssd(q, patch_at(e.i, e.r, e.c), pitch, best.cost), e.i, e.r, e.c);
-      }
+      try_guess(0, qp.row, qp.col);  // sample 0: image 0 here (always a candidate)
+      int costed = 0;
+      auto cost_guesses = [&] {
+        for (; costed < n_guesses; ++costed) {
+          const Guess& e = guesses[costed];
+          if (e.i == best.image && e.r == best.row && e.c == best.col) continue;
+          ++st.evaluated;
+          best.offer(ssd(q, patch_at(e.i, e.r, e.c), pitch, best.cost), e.i, e.r, e.c);
+        }
+      };
+      cost_guesses();
 
       // (2) The window of each position: (Tq - T)^2 <= 108 best.
       auto by_t = [](const PatchBoundEntry& e, int32_t v) { return int32_t(e.t) < v; };
@@ -235,6 +234,14 @@ std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std:
           continue;
         }
       }
+      // The other 7 samples, only for a query that will be walked.
+      for (int s = 1, last = 0; s < kSampleImages; ++s) {
+        const int i = int(int64_t(s) * N / kSampleImages);
+        if (i == last) continue;
+        last = i;
+        try_guess(i, qp.row, qp.col);
+      }
+      cost_guesses();
 
       // (3) Walk each position's entries outward from Tq, nearer side first;
       // the cell key of each, then the exact cost of those it cannot rule out.

@@ -19,12 +19,13 @@
 // window and inside the grid) and re-costed (a guess's cost field is never
 // trusted): from the `previous` field (e.g. the previous frame's), the
 // match at the same grid patch and those of its 4 neighbours shifted by one
-// patch toward it (as PatchMatch propagates); then the co-located patch of
-// 8 images spread over the database. (2) The window: per grid position of
-// the 25, the entries with (Tq - T)^2 <= 108 best (two binary searches). If
-// they are more than `dense_fraction` of the query's candidates the bounds
-// cannot pay, and the query goes to the brute-force CpuPatchSearch
-// (unstructured data). (3) Otherwise, position by position in row-major
+// patch toward it (as PatchMatch propagates); then image 0 at this patch.
+// (2) The window: per grid position of the 25, the entries with
+// (Tq - T)^2 <= 108 best (two binary searches; the sum stops once over the
+// limit). If they are more than `dense_fraction` of the query's candidates
+// the bounds cannot pay, and the query goes to the brute-force
+// CpuPatchSearch (unstructured data). Otherwise the co-located patch of
+// images s N / 8 (s = 1..7) is costed too. (3) Then, position by position in row-major
 // order, the sorted entries are walked outward from Tq, always taking the
 // nearer side, until (Tq - T)^2 > 108 best; each entry's cell key decides
 // whether its exact SSD is computed. The Vulkan kernel
