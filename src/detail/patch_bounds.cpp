@@ -1,10 +1,10 @@
 // The pruned search's bound table (patch_bounds.h).
 #include "detail/patch_bounds.h"
 
+#include "core/parallel.h"
+
 #include <algorithm>
-#include <atomic>
 #include <stdexcept>
-#include <thread>
 
 namespace im {
 
@@ -47,20 +47,6 @@ void cell_sums(const uint8_t* img, int width, int cells_x, int cells_y, int16_t*
       int16_t* o = out + (size_t(cy) * size_t(cells_x) + size_t(cx)) * 3;
       o[0] = int16_t(s[0]), o[1] = int16_t(s[1]), o[2] = int16_t(s[2]);
     }
-}
-
-template <class F>
-void parallel_for(int n, int threads, F&& f) {
-  if (threads <= 0) threads = int(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::max(1, std::min(threads, n));
-  std::atomic<int> next{0};
-  auto work = [&] {
-    for (int k; (k = next.fetch_add(1)) < n;) f(k);
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
 }
 
 }  // namespace

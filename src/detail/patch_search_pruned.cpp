@@ -3,7 +3,6 @@
 #include "detail/patch_search_pruned.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -12,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/parallel.h"
 #include "detail/patch_search.h"
 #include "patch_search_config.h"  // PS_PRUNE_MAX_WINDOW: the same rule as the Vulkan kernel
 
@@ -145,7 +145,6 @@ std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std:
   std::vector<NnfEntry> out(queries.size());
   std::vector<uint8_t> is_dense(queries.size(), 0);
   std::vector<PrunedStats> chunk_stats(static_cast<size_t>(chunks));
-  std::atomic<int> next{0};
 
   auto run_chunk = [&](int ck) {
     PrunedStats st;
@@ -298,17 +297,7 @@ std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std:
     chunk_stats[size_t(ck)] = st;
   };
 
-  int threads = opt_.threads > 0 ? opt_.threads : int(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::max(1, std::min(threads, chunks));
-  {
-    auto work = [&] {
-      for (int k; (k = next.fetch_add(1)) < chunks;) run_chunk(k);
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (auto& t : pool) t.join();
-  }
+  parallel_for(chunks, opt_.threads, run_chunk);
 
   // The dense queries, brute force.
   std::vector<PatchPos> dq;
