@@ -226,6 +226,25 @@ TEST(Render, SearchModesGiveTheSameFrames) {
   EXPECT_NE(r.err.find("--exhaustive"), std::string::npos) << r.err;
 }
 
+// The flicker figures (pipeline/flicker.h): per frame after a frame of the
+// same run, and the sequence's score in render.json; --no-detail's output is
+// its raster, so its score is exactly 1.
+TEST(Render, FlickerFiguresPerFrameAndForTheSequence) {
+  im::test::TempDir t("render-flicker");
+  ASSERT_EQ(render("--frames 24-35", t.path() / "full", t.path()).code, 0);
+  ASSERT_EQ(render("--frames 24-35 --no-detail", t.path() / "raster", t.path()).code, 0);
+  const auto full = read_json(t.path() / "full" / "render.json");
+  const auto raster = read_json(t.path() / "raster" / "render.json");
+  EXPECT_GT(full["flicker"]["pairs"].get<int>(), 5);
+  EXPECT_LE(full["flicker"]["pairs"].get<int>(), 11);  // 12 frames: at most 11 pairs
+  EXPECT_GT(full["flicker"]["score"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(raster["flicker"]["score"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(raster["flicker"]["raster_mean_abs_dY"].get<double>(),
+                   full["flicker"]["raster_mean_abs_dY"].get<double>());
+  const auto first = read_json(t.path() / "full" / "meta" / "0024.json")["stats"];
+  EXPECT_FALSE(first.contains("flicker_output")) << "frame 24 has no frame before it in this run";
+}
+
 TEST(Render, ExrCarriesLinearColourMaskIdsAndDepth) {
   im::test::TempDir t("render6");
   ASSERT_EQ(render("--frames 31", t.path() / "png", t.path()).code, 0);

@@ -25,6 +25,7 @@
 #include "phonetics/syllables.h"
 #include "phonetics/textgrid.h"
 #include "pipeline/device.h"
+#include "pipeline/flicker.h"
 #include "pipeline/frame_chain.h"
 #include "pipeline/host_chain.h"
 #include "pipeline/render_files.h"
@@ -250,6 +251,7 @@ void write_render_json(const fs::path& out, const RunKey& key, const RenderJob& 
   j["this_run"] = {{"frames", sum.total}, {"rendered", sum.rendered}, {"skipped", sum.skipped},
                    {"seconds", sum.seconds}, {"fps", sum.fps}};
   json frames = json::array();
+  std::vector<FlickerPair> flicker;
   for (int f = 0; f < anim.frames(); ++f) {
     const std::optional<FrameRecord> r = read_record(sidecar_path(out, f));
     if (!r || r->key != key.hash) continue;
@@ -259,9 +261,22 @@ void write_render_json(const fs::path& out, const RunKey& key, const RenderJob& 
     e["mask"] = r->mask_file;
     e["xxh3"] = r->file_xxh3;
     e["stats"] = r->stats;
+    if (r->stats.contains("flicker_pixels"))
+      flicker.push_back({r->stats["flicker_output"].get<double>(), r->stats["flicker_raster"].get<double>(),
+                         r->stats["flicker_pixels"].get<int64_t>()});
     frames.push_back(e);
   }
   j["frames"] = frames;
+  // Temporal coherence over the frame pairs the sidecars hold (both frames
+  // rendered in one run): pipeline/flicker.h.
+  const FlickerScore fs = flicker_score(flicker);
+  j["flicker"] = {{"score", fs.score},
+                  {"output_mean_abs_dY", fs.output},
+                  {"raster_mean_abs_dY", fs.raster},
+                  {"pairs", fs.pairs},
+                  {"pixels", fs.pixels},
+                  {"definition", "inside the inner-mouth mask of either frame, mean |dY| (Rec. 601 on 8-bit sRGB) "
+                                 "of the output over that of the raster, pixel-weighted over consecutive pairs"}};
   write_text_atomic(out / "render.json", j.dump(1) + "\n");
 }
 
@@ -451,6 +466,11 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
   sum.total = int(frames.size());
   sum.device = ctx.device_name();
   const auto tl = Clock::now();
+  struct {
+    int frame = -2;
+    Rgba8Image raster, output;
+    std::vector<uint8_t> mask;
+  } prev;  // the frame rendered last in this run
   try {
     for (size_t k = 0; k < frames.size(); ++k) {
       const int f = frames[k];
@@ -469,7 +489,23 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
         st["raster_ms"] = ms_since(t);
         st["raster_gpu_ms"] = sf.raster.gpu_ms;
         st["mask_pixels"] = sf.mask_pixels;
+        Rgba8Image raster_colour = sf.raster.colour;  // for the flicker figures (detail_frame may move it)
         detail_frame(sf, chain.get(), host.get(), job.seamless, *fin);
+        // Flicker against the frame before, when this run rendered it
+        // (pipeline/flicker.h); a frame after a skipped one has none.
+        if (prev.frame == f - 1 && prev.frame >= 0) {
+          const FlickerPair fp =
+              flicker_pair(prev.raster, prev.output, prev.mask, raster_colour, fin->colour, sf.mask);
+          if (fp.pixels > 0) {
+            st["flicker_output"] = fp.output;
+            st["flicker_raster"] = fp.raster;
+            st["flicker_pixels"] = fp.pixels;
+          }
+        }
+        prev.frame = f;
+        prev.raster = std::move(raster_colour);
+        prev.output = fin->colour;
+        prev.mask = sf.mask;
         if (!job.detail) st["detail"] = false;
         if (job.format == FrameFormat::Exr) {
           fin->ids = std::move(sf.raster.ids);
