@@ -310,7 +310,9 @@ TEST(PatchBounds, BuilderInBatchesEqualsCompute) {
           for (int dx = 0; dx < 6; ++dx)
             for (int ch = 0; ch < 3; ++ch) t += v.image(e[k].image)[((3 * r + dy) * v.width + 3 * c + dx) * 4 + ch];
         EXPECT_EQ(int(e[k].t), t);
-        if (k > 0) EXPECT_TRUE(e[k - 1].t < e[k].t || (e[k - 1].t == e[k].t && e[k - 1].image < e[k].image));
+        if (k > 0) {
+          EXPECT_TRUE(e[k - 1].t < e[k].t || (e[k - 1].t == e[k].t && e[k - 1].image < e[k].image));
+        }
       }
     }
 }

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "detail/detail.h"
 #include "detail/grid.h"
 #include "detail/patch_search.h"
 #include "detail/patch_search_pruned.h"
@@ -359,6 +360,37 @@ TEST(PatchSearchPruned, BoundBytesAndBadInput) {
   EXPECT_THROW(p.search(q.data(), {{0, -1}}), std::invalid_argument);
   EXPECT_THROW(p.search(nullptr, {{0, 0}}), std::invalid_argument);
   EXPECT_TRUE(p.search(q.data(), {}).empty());
+}
+
+}  // namespace
+}  // namespace im
+
+namespace im {
+namespace {
+
+// A database beyond the bound tables' 65,535 images: auto searches by brute
+// force (the same answer), pruned refuses with the reason.
+TEST(PatchSearchPruned, BeyondTheTablesAutoFallsBackPrunedRefuses) {
+  MouthDb db;
+  db.width = 6;
+  db.height = 6;
+  const int n = kPatchBoundsMaxImages + 1;
+  db.entries.resize(size_t(n));
+  db.rgba = test::noise(size_t(n) * db.image_bytes(), 31);
+  Rgba8Image frame(6, 6);
+  std::copy(db.image(40000), db.image(40000) + db.image_bytes(), frame.px.begin());
+  const std::vector<uint8_t> mask(36, 255);
+  DetailOptions o;
+  o.seamless = false;
+  std::vector<NnfEntry> nnf;
+  Detailer det(nullptr, db, Backend::Cpu, SearchMode::Auto);
+  DetailStats st;
+  det.run(frame, mask, o, &nnf, &st);
+  ASSERT_EQ(nnf.size(), 1u);
+  EXPECT_EQ(nnf[0].image, 40000);
+  EXPECT_EQ(nnf[0].cost, 0u);
+  EXPECT_FALSE(st.pruned);
+  EXPECT_THROW(Detailer(nullptr, db, Backend::Cpu, SearchMode::Pruned), std::invalid_argument);
 }
 
 }  // namespace

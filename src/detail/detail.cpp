@@ -40,14 +40,27 @@ Detailer::Detailer(vk::Context* ctx, const MouthDb& db, Backend backend, SearchM
   if (backend == Backend::Vulkan) {
     if (!ctx) throw std::invalid_argument("Detailer: Vulkan backend needs a context");
     m.gpu = std::make_unique<VkPatchSearch>(*ctx, im::view(db));
-    if (search != SearchMode::Exhaustive) m.gpu->use_bounds(patch_bounds_of(db));
+    if (search != SearchMode::Exhaustive) {
+      try {
+        m.gpu->use_bounds(patch_bounds_of(db));
+      } catch (const std::exception&) {
+        // Beyond the tables' limits (more than 65,535 images, or than the
+        // device's texel buffers hold): auto searches by brute force;
+        // pruned, asked for explicitly, reports why.
+        if (search == SearchMode::Pruned) throw;
+      }
+    }
     m.poisson = std::make_unique<VkPoisson>(*ctx);
   } else {
     m.view = im::view(db);
-    if (search == SearchMode::Exhaustive)
-      m.cpu = std::make_unique<CpuPatchSearch>(m.view);
-    else
-      m.pruned = std::make_unique<PrunedPatchSearch>(m.view, patch_bounds_of(db));
+    if (search != SearchMode::Exhaustive) {
+      try {
+        m.pruned = std::make_unique<PrunedPatchSearch>(m.view, patch_bounds_of(db));
+      } catch (const std::invalid_argument&) {
+        if (search == SearchMode::Pruned) throw;  // auto: brute force (see above)
+      }
+    }
+    if (!m.pruned) m.cpu = std::make_unique<CpuPatchSearch>(m.view);
   }
 }
 

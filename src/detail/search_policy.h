@@ -8,7 +8,10 @@
 //               still brute-forces the queries whose window is wide);
 //   auto        pruned, but after a frame on which more than half of the
 //               queries fell back to brute force, the next 15 frames are
-//               brute force, then one is pruned again (a probe).
+//               brute force, then one is pruned again (a probe). A
+//               database beyond the bound tables' limits (more than 65,535
+//               images, or than the device's texel buffers hold) searches
+//               by brute force under auto; pruned then reports why.
 #pragma once
 #include <cstdint>
 #include <string>

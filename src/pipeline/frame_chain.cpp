@@ -39,7 +39,18 @@ struct FrameChain::Impl {
       : ctx(c), W(db.width), H(db.height), N(db.count()), search(c, im::view(db)), poisson(c), warp(c), rec(c, 64),
         policy(mode) {
     rec.keep_history(true);
-    if (mode != SearchMode::Exhaustive) search.use_bounds(patch_bounds_of(db));
+    if (mode != SearchMode::Exhaustive) use_bounds([&] { return patch_bounds_of(db); }, mode);
+  }
+  // Beyond the tables' limits (more than 65,535 images, or than the device's
+  // texel buffers hold) auto searches by brute force; pruned, asked for
+  // explicitly, reports why.
+  template <class F>
+  void use_bounds(F&& make, SearchMode mode) {
+    try {
+      search.use_bounds(make());
+    } catch (const std::exception&) {
+      if (mode == SearchMode::Pruned) throw;
+    }
   }
   // Streamed: the bound tables from the pack when it has them, else built
   // from the images as they pass (the host never holds the database whole).
@@ -51,18 +62,20 @@ struct FrameChain::Impl {
                  const PackExtra extra = peek_pack_extra(path);
                  const bool packed = extra.kind == kPackExtraPatchBounds && extra.version == kPatchBoundsVersion &&
                                      extra.bytes == PatchBounds::bytes_for(head.width, head.height, head.count());
-                 if (mode != SearchMode::Exhaustive && !packed)
+                 const bool want = mode != SearchMode::Exhaustive &&
+                                   (mode == SearchMode::Pruned || head.count() <= kPatchBoundsMaxImages);
+                 if (want && !packed)
                    builder = std::make_unique<PatchBoundsBuilder>(head.width, head.height, head.count());
                  MouthDb streamed = stream_mouth_db(path, 64, [&](int first, const MouthDbView& images) {
                    if (builder) builder->add(first, images);
                    sink(first, images);
                  });
                  if (builder) bounds = builder->finish();
-                 else if (mode != SearchMode::Exhaustive) bounds = patch_bounds_of(streamed);
+                 else if (want) bounds = patch_bounds_of(streamed);
                }),
         poisson(c), warp(c), rec(c, 64), policy(mode) {
     rec.keep_history(true);
-    if (mode != SearchMode::Exhaustive) search.use_bounds(bounds);
+    if (mode != SearchMode::Exhaustive) use_bounds([&]() -> const PatchBounds& { return bounds; }, mode);
     bounds = PatchBounds();
   }
 
