@@ -287,6 +287,7 @@ void detail_frame(preview::SceneFrame& sf, FrameChain* chain, HostChain* host, b
   json& st = fin.stats;
   if ((!chain && !host) || sf.mask_pixels == 0) {
     fin.colour = std::move(sf.raster.colour);
+    sf.raster.colour.px.clear();  // says "the output is the raster" to the caller (flicker)
     fin.alpha = sf.mask;
     return;
   }
@@ -468,7 +469,9 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
   const auto tl = Clock::now();
   struct {
     int frame = -2;
-    Rgba8Image raster, output;
+    std::shared_ptr<const Finished> done;  // its output (shared with the writers, never changed)
+    bool raster_is_output = false;
+    Rgba8Image raster;  // its raster, unless that is the output
     std::vector<uint8_t> mask;
   } prev;  // the frame rendered last in this run
   try {
@@ -489,13 +492,16 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
         st["raster_ms"] = ms_since(t);
         st["raster_gpu_ms"] = sf.raster.gpu_ms;
         st["mask_pixels"] = sf.mask_pixels;
-        Rgba8Image raster_colour = sf.raster.colour;  // for the flicker figures (detail_frame may move it)
         detail_frame(sf, chain.get(), host.get(), job.seamless, *fin);
         // Flicker against the frame before, when this run rendered it
-        // (pipeline/flicker.h); a frame after a skipped one has none.
-        if (prev.frame == f - 1 && prev.frame >= 0) {
-          const FlickerPair fp =
-              flicker_pair(prev.raster, prev.output, prev.mask, raster_colour, fin->colour, sf.mask);
+        // (pipeline/flicker.h); a frame after a skipped one has none. No
+        // copies: detail_frame leaves the raster in `sf` unless the output
+        // is the raster itself, and the output stays shared with the writers.
+        const bool raster_is_output = sf.raster.colour.px.empty();
+        const Rgba8Image& raster_now = raster_is_output ? fin->colour : sf.raster.colour;
+        if (prev.done && prev.frame == f - 1) {
+          const FlickerPair fp = flicker_pair(prev.raster_is_output ? prev.done->colour : prev.raster,
+                                              prev.done->colour, prev.mask, raster_now, fin->colour, sf.mask);
           if (fp.pixels > 0) {
             st["flicker_output"] = fp.output;
             st["flicker_raster"] = fp.raster;
@@ -503,9 +509,9 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
           }
         }
         prev.frame = f;
-        prev.raster = std::move(raster_colour);
-        prev.output = fin->colour;
-        prev.mask = sf.mask;
+        prev.raster_is_output = raster_is_output;
+        prev.raster = raster_is_output ? Rgba8Image() : std::move(sf.raster.colour);
+        prev.mask = std::move(sf.mask);
         if (!job.detail) st["detail"] = false;
         if (job.format == FrameFormat::Exr) {
           fin->ids = std::move(sf.raster.ids);
@@ -515,6 +521,7 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
         check_validation(ctx);  // a validation error stops the run here, after the frames before it
         ++sum.rendered;
         std::shared_ptr<const Finished> done = std::move(fin);
+        prev.done = done;
         write_q.push(done);
         if (mp4) video_q.push({f, done});
       } catch (const vk::VulkanError& e) {  // the same kind of error, naming the frame
