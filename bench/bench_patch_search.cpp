@@ -36,11 +36,7 @@ std::vector<uint8_t> noise(size_t bytes, uint64_t seed) {
 
 double candidates(const Grid& g, const std::vector<PatchPos>& qs, int n) {
   double c = 0;
-  for (const PatchPos& p : qs) {
-    int nr = std::min(g.rows - 1, p.row + 2) - std::max(0, p.row - 2) + 1;
-    int nc = std::min(g.cols - 1, p.col + 2) - std::max(0, p.col - 2) + 1;
-    c += double(nr) * nc * n;
-  }
+  for (const PatchPos& p : qs) c += double(window_candidates(g, p, n));
   return c;
 }
 
@@ -139,8 +135,7 @@ void bench_workload(const Options& opt, vk::Context& ctx, const pipeline::Search
       const auto vgot = gpu.search(f.crop.px.data(), f.queries);
       vk_ms.push_back(ms_since(t));
       if (r == 0) {
-        vst.candidates += vt.candidates, vst.evaluated += vt.evaluated, vst.dense_queries += vt.dense_queries;
-        vst.queries += f.queries.size();
+        vst += vt.counts;
         vkp_total += vkp_ms.back();
       }
       if (!(got == want) || !(vgot == want) || !(vpgot == want))
@@ -218,6 +213,8 @@ void bench_patch_search(const Options& opt, nlohmann::json& results, double peak
     VkPatchSearch gpu(ctx, v);
     CpuPatchSearch cpu(v);
     PrunedPatchSearch pruned(v);
+    gpu.use_bounds(pruned.bounds());  // once per database; set_exhaustive picks the kernel below
+    gpu.set_exhaustive(true);
     // OpenCV works on BGR Mats; converted once, outside the timing.
     std::vector<cv::Mat> mats(n);
     for (int i = 0; i < n; ++i) {
@@ -282,7 +279,6 @@ void bench_patch_search(const Options& opt, nlohmann::json& results, double peak
         results.push_back(rp);
         // The same on Vulkan: the pruned kernel, then brute force for the
         // queries it leaves, beside the brute-force kernel alone.
-        gpu.use_bounds(pruned.bounds());
         gpu.search(query.data(), qs);  // warm-up (JIT compiles)
         std::vector<double> vb_ms, vp_ms;
         VkSearchTiming vt;
@@ -299,12 +295,12 @@ void bench_patch_search(const Options& opt, nlohmann::json& results, double peak
           if (r == 0 && !(c == ref)) throw std::runtime_error("patch-search: Vulkan pruned and brute-force results differ");
         }
         auto rvp = row("vulkan-pruned", ctx.device_name(), n, qs.size(), cands, median(vp_ms), peak);
-        rvp["evaluated_fraction"] = double(vt.evaluated) / double(std::max<uint64_t>(1, vt.candidates));
-        rvp["dense_queries"] = vt.dense_queries;
+        rvp["evaluated_fraction"] = vt.counts.fraction();
+        rvp["dense_queries"] = vt.counts.dense_queries;
         rvp["brute_force_ms_same_run"] = median(vb_ms);
         rvp["vs_brute_force"] = median(vb_ms) / median(vp_ms);
         std::snprintf(extra, sizeof extra, "  (%.3f evaluated, %.2fx brute force: %.1f ms in this loop)",
-                      double(vt.evaluated) / double(std::max<uint64_t>(1, vt.candidates)), median(vb_ms) / median(vp_ms),
+                      vt.counts.fraction(), median(vb_ms) / median(vp_ms),
                       median(vb_ms));
         print(rvp, extra);
         results.push_back(rvp);

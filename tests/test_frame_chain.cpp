@@ -202,7 +202,7 @@ TEST_F(FrameChain, SearchModesAndStreamedBoundsGiveTheSameBytes) {
       const auto got = c->run(sf.raster.colour, sf.mask, sf.align, o);
       EXPECT_TRUE(got.frame.px == want.frame.px && got.alpha == want.alpha) << "frame " << f;
       EXPECT_TRUE(got.detail.pruned);
-      EXPECT_GT(got.detail.candidates, 0u);
+      EXPECT_GT(got.detail.counts.candidates, 0u);
     }
     ++compared;
   }

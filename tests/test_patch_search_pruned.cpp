@@ -157,11 +157,11 @@ PrunedStats check_pruned(const MouthDbView& db, const uint8_t* query, const std:
       PrunedStats c0, c1;
       cpu.search(query, queries, nullptr, &c0);
       cpu.search(query, queries, &want, &c1);
-      EXPECT_EQ(t0.candidates, c0.candidates) << w;
-      EXPECT_EQ(t0.evaluated, c0.evaluated) << w << ": exact costs, no previous";
-      EXPECT_EQ(t0.dense_queries, c0.dense_queries) << w;
-      EXPECT_EQ(t1.evaluated, c1.evaluated) << w << ": exact costs, previous field";
-      EXPECT_EQ(t1.dense_queries, c1.dense_queries) << w;
+      EXPECT_EQ(t0.counts.candidates, c0.candidates) << w;
+      EXPECT_EQ(t0.counts.evaluated, c0.evaluated) << w << ": exact costs, no previous";
+      EXPECT_EQ(t0.counts.dense_queries, c0.dense_queries) << w;
+      EXPECT_EQ(t1.counts.evaluated, c1.evaluated) << w << ": exact costs, previous field";
+      EXPECT_EQ(t1.counts.dense_queries, c1.dense_queries) << w;
     }
   }
   return st;

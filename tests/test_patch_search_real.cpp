@@ -40,7 +40,7 @@ void check_sequence(const pipeline::SearchWorkload& w, int min_frames) {
     VkSearchTiming t;
     test::expect_same_nnf(want, gpu.search(f.crop.px.data(), f.queries, &t), what + " Vulkan");
     EXPECT_TRUE(t.pruned);
-    vk_eval += t.evaluated, vk_cands += t.candidates, vk_dense += t.dense_queries;
+    vk_eval += t.counts.evaluated, vk_cands += t.counts.candidates, vk_dense += t.counts.dense_queries;
     // Without the previous field, the first frame's way.
     if (&f == &w.frames[w.frames.size() / 2]) {
       test::expect_same_nnf(want, cpu_walk.search(f.crop.px.data(), f.queries), what + " CPU walk, no previous");

@@ -88,18 +88,16 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
     st.search_gpu_ms = vt.gpu_ms;
     st.gpu_ms += vt.gpu_ms;
     st.pruned = vt.pruned;
-    st.candidates = vt.candidates, st.evaluated = vt.evaluated, st.dense_queries = vt.dense_queries;
+    st.counts = vt.counts;
   } else if (m.pruned && prune) {
-    PrunedStats ps;
-    nnf = m.pruned->search(frame.px.data(), queries, m.previous.empty() ? nullptr : &m.previous, &ps);
+    nnf = m.pruned->search(frame.px.data(), queries, m.previous.empty() ? nullptr : &m.previous, &st.counts);
     st.pruned = true;
-    st.candidates = ps.candidates, st.evaluated = ps.evaluated, st.dense_queries = ps.dense_queries;
   } else if (m.pruned) {
     nnf = m.pruned->search_exhaustive(frame.px.data(), queries);
   } else {
     nnf = m.cpu->search(frame.px.data(), queries);
   }
-  m.policy.observe(st.pruned, queries.size(), st.dense_queries);
+  m.policy.observe(st.pruned, queries.size(), st.counts.dense_queries);
   if (m.pruned) m.previous = nnf;
   st.search_ms = ms_since(t);
 

@@ -8,6 +8,7 @@
 
 #include "core/image.h"
 #include "detail/grid.h"
+#include "detail/patch_search_pruned.h"
 #include "detail/search_policy.h"
 #include "mouthdb/mouth_db.h"
 
@@ -35,10 +36,10 @@ struct DetailStats {
   int poisson_iterations = 0;  // V-cycles of the GPU multigrid (0 on the CPU: direct solve)
   double poisson_error_estimate = -1;  // the multigrid's error estimate (levels); -1: none (CPU direct solve)
   int poisson_unknowns = 0;    // |Omega|
-  // The search (issue 12): whether this frame pruned, and its counts
-  // (PrunedStats; 0 on a brute-force frame).
+  // The search (issue 12): whether this frame pruned, and its counts (0 on
+  // a brute-force frame).
   bool pruned = false;
-  uint64_t candidates = 0, evaluated = 0, dense_queries = 0;
+  PrunedStats counts;
 };
 
 class Detailer {

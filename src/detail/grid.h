@@ -38,6 +38,14 @@ struct NnfEntry {
   bool operator==(const NnfEntry&) const = default;
 };
 
+// The candidates of query patch q against n images: n times the grid
+// positions of its 5x5 window that lie inside the grid.
+inline uint64_t window_candidates(const Grid& g, PatchPos q, int n) {
+  const int rows = (q.row + kRadius < g.rows - 1 ? q.row + kRadius : g.rows - 1) - (q.row > kRadius ? q.row - kRadius : 0) + 1;
+  const int cols = (q.col + kRadius < g.cols - 1 ? q.col + kRadius : g.cols - 1) - (q.col > kRadius ? q.col - kRadius : 0) + 1;
+  return uint64_t(rows) * uint64_t(cols) * uint64_t(n);
+}
+
 // The query patches to search: those with at least one mask pixel > 127, in
 // row-major order of (row, col). `mask` is width*height bytes.
 std::vector<PatchPos> searched_patches(const Grid& g, const uint8_t* mask);

@@ -93,7 +93,6 @@ PrunedPatchSearch::PrunedPatchSearch(const MouthDbView& db, PatchBounds bounds, 
   if (db.count > 0 && db.rgba == nullptr) throw std::invalid_argument("PrunedPatchSearch: no image data");
   if (bounds_.count() != db.count || bounds_.grid().width != db.width || bounds_.grid().height != db.height)
     throw std::invalid_argument("PrunedPatchSearch: the bound table is not the database's");
-  grid_ = Grid::for_size(db.width, db.height);
   if (opt_.dense_fraction < 1.0 && db.count > 0) dense_ = std::make_unique<CpuPatchSearch>(db, opt.threads);
 }
 
@@ -109,7 +108,7 @@ PrunedPatchSearch& PrunedPatchSearch::operator=(PrunedPatchSearch&&) noexcept = 
 
 std::vector<NnfEntry> PrunedPatchSearch::search(const uint8_t* query, const std::vector<PatchPos>& queries,
                                                 const std::vector<NnfEntry>* previous, PrunedStats* stats) const {
-  const Grid& g = grid_;
+  const Grid& g = bounds_.grid();
   const int W = db_.width, N = db_.count;
   if (N <= 0) throw std::invalid_argument("PrunedPatchSearch::search: the database has no images");
   if (queries.empty()) return {};

@@ -102,7 +102,6 @@ class PrunedPatchSearch {
 
  private:
   MouthDbView db_;
-  Grid grid_;
   PrunedOptions opt_;
   PatchBounds bounds_;
   std::unique_ptr<CpuPatchSearch> dense_;

@@ -469,16 +469,8 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
   if (pruned) rec.download(m.pr->flags, flags.data(), flags.size() * 4);
   rec.submit();
   if (timing) {
-    *timing = VkSearchTiming{};
     timing->pruned = pruned;
-    for (size_t i = 0; i < flags.size() / 2; ++i) {
-      const PatchPos& p = uq[i];
-      timing->candidates += uint64_t(std::min(m.rows - 1, p.row + kRadius) - std::max(0, p.row - kRadius) + 1) *
-                            uint64_t(std::min(m.cols - 1, p.col + kRadius) - std::max(0, p.col - kRadius) + 1) *
-                            uint64_t(m.N);
-      timing->evaluated += flags[2 * i + 1];
-      timing->dense_queries += flags[2 * i];
-    }
+    timing->counts = pruned ? counts(flags, uq) : PrunedStats{};
   }
   for (size_t i = 0; i < queries.size(); ++i) {
     size_t j = size_t(std::lower_bound(uq.begin(), uq.end(), queries[i], less) - uq.begin());
@@ -500,6 +492,18 @@ void VkPatchSearch::forget_previous() {
   if (impl_->pr) impl_->pr->has_prev = false;
 }
 size_t VkPatchSearch::bound_bytes() const { return impl_->pr ? impl_->pr->bytes : 0; }
+
+PrunedStats VkPatchSearch::counts(const std::vector<uint32_t>& flags, const std::vector<PatchPos>& queries) const {
+  const Grid g = Grid::for_size(impl_->W, impl_->H);
+  PrunedStats s;
+  for (size_t i = 0; i < flags.size() / 2 && i < queries.size(); ++i) {
+    s.candidates += window_candidates(g, queries[i], impl_->N);
+    s.dense_queries += flags[2 * i];
+    s.evaluated += flags[2 * i + 1];
+    ++s.queries;
+  }
+  return s;
+}
 
 bool VkPatchSearch::record_read_counts(vk::Recorder& rec, std::vector<uint32_t>& flags, size_t n_queries) {
   Impl& m = *impl_;

@@ -11,6 +11,7 @@
 #include "core/image.h"
 #include "detail/grid.h"
 #include "detail/patch_bounds.h"
+#include "detail/patch_search_pruned.h"
 #include "mouthdb/mouth_db.h"
 
 namespace im {
@@ -23,10 +24,10 @@ class Recorder;
 struct VkSearchTiming {
   double gpu_ms = 0;     // timestamps: search + reduce
   double wall_ms = 0;    // host wall time of search() incl. upload of the query
-  // The pruned search (use_bounds), counted as PrunedStats counts them; all
-  // 0 when the brute-force kernel ran alone.
+  // The pruned search (use_bounds): whether it ran, and its counts (all 0
+  // when the brute-force kernel ran alone).
   bool pruned = false;
-  uint64_t candidates = 0, evaluated = 0, dense_queries = 0;
+  PrunedStats counts;
 };
 
 // Default share of a query's candidates above which its window is left to
@@ -88,6 +89,8 @@ class VkPatchSearch {
   // dense 0/1 and exact costs started) into `flags` when `rec` is submitted
   // (one read-back). false (and `flags` empty) when that search did not prune.
   bool record_read_counts(vk::Recorder& rec, std::vector<uint32_t>& flags, size_t n_queries);
+  // Those per-query flags of `queries` (the same list and order) as PrunedStats.
+  PrunedStats counts(const std::vector<uint32_t>& flags, const std::vector<PatchPos>& queries) const;
 
   // The pruned exact search (issue 12; shaders/patch_prune.comp, whose CPU
   // reference is PrunedPatchSearch): uploads the database's bound table

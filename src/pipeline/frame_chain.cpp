@@ -21,7 +21,7 @@ namespace im::pipeline {
 
 struct FrameChain::Impl {
   vk::Context& ctx;
-  int W, H, N = 0;
+  int W, H;
   // Only while the path constructor runs (filled inside `search`'s
   // construction, so declared before it).
   PatchBounds bounds;
@@ -36,7 +36,7 @@ struct FrameChain::Impl {
   SearchPolicy policy;
 
   Impl(vk::Context& c, const MouthDb& db, SearchMode mode)
-      : ctx(c), W(db.width), H(db.height), N(db.count()), search(c, im::view(db)), poisson(c), warp(c), rec(c, 64),
+      : ctx(c), W(db.width), H(db.height), search(c, im::view(db)), poisson(c), warp(c), rec(c, 64),
         policy(mode) {
     rec.keep_history(true);
     if (mode != SearchMode::Exhaustive) use_bounds([&] { return patch_bounds_of(db); }, mode);
@@ -55,7 +55,7 @@ struct FrameChain::Impl {
   // Streamed: the bound tables from the pack when it has them, else built
   // from the images as they pass (the host never holds the database whole).
   Impl(vk::Context& c, const MouthDb& head, const std::filesystem::path& path, SearchMode mode)
-      : ctx(c), W(head.width), H(head.height), N(head.count()),
+      : ctx(c), W(head.width), H(head.height),
         search(c, head.width, head.height, head.count(),
                [&](const VkPatchSearch::ImageSink& sink) {
                  std::unique_ptr<PatchBoundsBuilder> builder;
@@ -206,15 +206,8 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
   res.downloads = r.downloads() - downloads0;
   DetailStats& d = res.detail;
   d.pruned = !counts.empty();
-  for (size_t k = 0; k < counts.size() / 2; ++k) {
-    const PatchPos& q = queries[k];
-    d.candidates += uint64_t(std::min(g.rows - 1, q.row + kRadius) - std::max(0, q.row - kRadius) + 1) *
-                    uint64_t(std::min(g.cols - 1, q.col + kRadius) - std::max(0, q.col - kRadius) + 1) *
-                    uint64_t(m.N);
-    d.dense_queries += counts[2 * k];
-    d.evaluated += counts[2 * k + 1];
-  }
-  m.policy.observe(d.pruned, queries.size(), d.dense_queries);
+  d.counts = m.search.counts(counts, queries);
+  m.policy.observe(d.pruned, queries.size(), d.counts.dense_queries);
   d.search_gpu_ms = r.history_ms("search") + r.history_ms("reduce");
   d.blend_gpu_ms = r.history_ms("blend");
   d.poisson_gpu_ms = r.history_ms("poisson");

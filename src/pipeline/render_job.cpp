@@ -330,8 +330,8 @@ void detail_frame(preview::SceneFrame& sf, FrameChain* chain, HostChain* host, b
   // fell back to brute force.
   st["search"] = ds.pruned ? "pruned" : "exhaustive";
   if (ds.pruned) {
-    st["search_evaluated_fraction"] = ds.candidates ? double(ds.evaluated) / double(ds.candidates) : 0.0;
-    st["search_dense_queries"] = ds.dense_queries;
+    st["search_evaluated_fraction"] = ds.counts.fraction();
+    st["search_dense_queries"] = ds.counts.dense_queries;
   }
 }
 
