@@ -4,6 +4,7 @@
 #pragma once
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -15,6 +16,7 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <numbers>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -53,6 +55,28 @@ class TempDir {
 };
 
 // A whole file as bytes ("" when it cannot be read).
+// A 16-bit PCM mono WAV: `seconds` of a 440 Hz tone at `rate` (speech
+// stand-in for the video tests).
+inline void write_wav(const std::filesystem::path& p, int rate, double seconds) {
+  const uint32_t n = uint32_t(rate * seconds), bytes = n * 2;
+  std::ofstream f(p, std::ios::binary);
+  auto u32 = [&](uint32_t v) { f.write(reinterpret_cast<const char*>(&v), 4); };
+  auto u16 = [&](uint16_t v) { f.write(reinterpret_cast<const char*>(&v), 2); };
+  f.write("RIFF", 4);
+  u32(36 + bytes);
+  f.write("WAVEfmt ", 8);
+  u32(16);
+  u16(1);
+  u16(1);
+  u32(uint32_t(rate));
+  u32(uint32_t(rate) * 2);
+  u16(2);
+  u16(16);
+  f.write("data", 4);
+  u32(bytes);
+  for (uint32_t i = 0; i < n; ++i) u16(uint16_t(int16_t(8000 * std::sin(2 * std::numbers::pi * 440 * i / rate))));
+}
+
 inline std::string slurp(const std::filesystem::path& p) {
   std::ifstream f(p, std::ios::binary);
   std::stringstream ss;

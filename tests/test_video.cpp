@@ -46,26 +46,6 @@ void write_frames(const fs::path& dir, int w, int h, int n) {
   }
 }
 
-// A 16-bit PCM mono WAV: `seconds` of a 440 Hz tone at `rate`.
-void write_wav(const fs::path& p, int rate, double seconds) {
-  const uint32_t n = uint32_t(rate * seconds), bytes = n * 2;
-  std::ofstream f(p, std::ios::binary);
-  auto u32 = [&](uint32_t v) { f.write(reinterpret_cast<const char*>(&v), 4); };
-  auto u16 = [&](uint16_t v) { f.write(reinterpret_cast<const char*>(&v), 2); };
-  f.write("RIFF", 4);
-  u32(36 + bytes);
-  f.write("WAVEfmt ", 8);
-  u32(16);
-  u16(1);
-  u16(1);
-  u32(uint32_t(rate));
-  u32(uint32_t(rate) * 2);
-  u16(2);
-  u16(16);
-  f.write("data", 4);
-  u32(bytes);
-  for (uint32_t i = 0; i < n; ++i) u16(uint16_t(int16_t(8000 * std::sin(2 * 3.141592653589793 * 440 * i / rate))));
-}
 
 nlohmann::json probe(const fs::path& mp4) {
   std::string out;
@@ -81,7 +61,7 @@ nlohmann::json probe(const fs::path& mp4) {
 TEST(Video, OddFramesWithSpeechBecomeH264AndAacInSync) {
   im::test::TempDir t("video");
   write_frames(t.path() / "f", 65, 37, 12);
-  write_wav(t.path() / "s.wav", 16000, 0.5);
+  im::test::write_wav(t.path() / "s.wav", 16000, 0.5);
   im::video::EncodeOptions o;
   o.fps = 24;
   o.audio = t.path() / "s.wav";

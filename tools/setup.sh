@@ -16,6 +16,7 @@ PACKAGES=(
   libxxhash-dev
   flite1-dev pocketsphinx-testdata libpocketsphinx-dev pocketsphinx-en-us
   libavformat-dev libavcodec-dev libavutil-dev libswscale-dev libswresample-dev ffmpeg
+  opencv-doc  # examples/data/Megamind.avi: a real video with speech (tests/test_video_decode.cpp)
   slurm-wlm munge  # tests/test_farm.cpp starts its own Slurm (tests/farm/slurm_local.sh)
 )
 missing=()

@@ -16,6 +16,7 @@ extern "C" {
 #include <cstring>
 
 #include "core/error.h"
+#include "video/ffmpeg_util.h"
 
 namespace im::video {
 
@@ -23,27 +24,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string av_message(int err) {
-  char buf[AV_ERROR_MAX_STRING_SIZE] = {0};
-  av_strerror(err, buf, sizeof buf);
-  return buf;
-}
-
-struct FrameDeleter {
-  void operator()(AVFrame* f) const { av_frame_free(&f); }
-};
-struct PacketDeleter {
-  void operator()(AVPacket* p) const { av_packet_free(&p); }
-};
-struct CodecDeleter {
-  void operator()(AVCodecContext* c) const { avcodec_free_context(&c); }
-};
-struct SwsDeleter {
-  void operator()(SwsContext* s) const { sws_freeContext(s); }
-};
-using FramePtr = std::unique_ptr<AVFrame, FrameDeleter>;
-using PacketPtr = std::unique_ptr<AVPacket, PacketDeleter>;
-using CodecPtr = std::unique_ptr<AVCodecContext, CodecDeleter>;
+using namespace ff;  // video/ffmpeg_util.h
 
 // The whole recording decoded and resampled to planar float at its own rate
 // (speech: a few MB a minute).
