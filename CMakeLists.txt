@@ -12,7 +12,7 @@ option(INNERMOUTH_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 option(INNERMOUTH_NATIVE "Compile the CPU paths for the build machine (-march=native)" OFF)
 
 find_package(Vulkan REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs photo)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs photo calib3d)
 find_package(glm REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)

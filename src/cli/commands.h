@@ -19,6 +19,8 @@ Runner setup_teeth(CLI::App& app);    // teeth
 Runner setup_preview(CLI::App& app);  // preview
 Runner setup_encode(CLI::App& app);   // encode
 Runner setup_render(CLI::App& app);   // render
+Runner setup_restore(CLI::App& app);  // restore
+Runner setup_eval(CLI::App& app);     // eval
 
 // Progress lines on stderr, or none when `quiet`.
 std::function<void(const std::string&)> say_unless(bool quiet);

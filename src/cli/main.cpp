@@ -95,7 +95,8 @@ int main(int argc, char** argv) {
 
   std::vector<cli::Runner> runners = {cli::setup_db(app), cli::setup_dataset(app), cli::setup_plan(app),
                                       cli::setup_teeth(app), cli::setup_preview(app),
-                                      cli::setup_encode(app), cli::setup_render(app)};
+                                      cli::setup_encode(app), cli::setup_render(app),
+                                      cli::setup_restore(app), cli::setup_eval(app)};
 
   try {
     app.parse(argc, argv);

@@ -234,6 +234,14 @@ TeethInput load_teeth(const fs::path& image, const fs::path& landmarks) {
   return in;
 }
 
+std::vector<std::array<float, 2>> load_face_landmarks(const fs::path& landmarks, const fs::path& image,
+                                                      const Rgba8Image& img) {
+  Problems pr(Problems::Mode::kThrowFirst);
+  std::vector<std::array<float, 2>> points;
+  read_landmarks(landmarks, image, &img, pr, points);
+  return points;
+}
+
 bool check_teeth(const fs::path& image, const fs::path& landmarks, Problems& problems) {
   return read_teeth(image, landmarks, problems, nullptr);
 }

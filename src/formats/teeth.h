@@ -52,6 +52,11 @@ TeethInput load_teeth(const std::filesystem::path& image, const std::filesystem:
 
 // Same checks, every problem recorded in `problems` (kCollectAll mode; in
 // kThrowFirst mode the first one throws). Returns true when there was none.
+// The same landmark file for any face image (a frame of `restore`): the 68
+// points, checked against `img`'s size; `image` names the image in messages.
+std::vector<std::array<float, 2>> load_face_landmarks(const std::filesystem::path& landmarks,
+                                                      const std::filesystem::path& image, const Rgba8Image& img);
+
 bool check_teeth(const std::filesystem::path& image, const std::filesystem::path& landmarks, Problems& problems);
 
 // Reads the wall texture: any image read_image accepts, at least 16x16.

@@ -110,26 +110,36 @@ struct Finished {
   json stats;
 };
 
-// The syllables of the job's timing as a file `load_scene_inputs` can read:
-// the given syllable file, or OUT/syllables.txt made from a TextGrid or text.
-fs::path syllable_file(const RenderJob& job) {
-  if (!job.inputs.syllables.empty()) return job.inputs.syllables;
+}  // namespace
+
+fs::path timing_syllables(const fs::path& syllables, const fs::path& textgrid, const std::string& text,
+                          const fs::path& audio, const fs::path& out_file, const std::string& command) {
+  if (!syllables.empty()) return syllables;
   const double fps = double(kAnimationFps);
   std::vector<SyllableLine> lines;
   std::string name;
-  if (!job.textgrid.empty()) {
-    name = job.textgrid.string();
-    lines = phon::syllables_from_textgrid(job.textgrid, fps);
-  } else if (!job.text.empty()) {
-    name = job.audio.empty() ? "--text" : job.audio.string();
-    lines = job.audio.empty() ? phon::syllables_from_text(job.text, fps)
-                              : phon::syllables_from_audio(job.audio, job.text, fps);
+  if (!textgrid.empty()) {
+    name = textgrid.string();
+    lines = phon::syllables_from_textgrid(textgrid, fps);
+  } else if (!text.empty()) {
+    name = audio.empty() ? "--text" : audio.string();
+    lines = audio.empty() ? phon::syllables_from_text(text, fps) : phon::syllables_from_audio(audio, text, fps);
   } else {
-    throw UsageError("render: a timing is required (--syllables, --textgrid or --text)");
+    return {};
   }
   if (lines.empty()) throw InputError(where(name, "", "no syllables (expected at least one)"));
-  const fs::path p = job.out / "syllables.txt";
-  write_syllables(p, lines, "the timing of " + name + ", as innermouth render used it");
+  write_syllables(out_file, lines, "the timing of " + name + ", as innermouth " + command + " used it");
+  return out_file;
+}
+
+namespace {
+
+// The syllables of the job's timing as a file `load_scene_inputs` can read:
+// the given syllable file, or OUT/syllables.txt made from a TextGrid or text.
+fs::path syllable_file(const RenderJob& job) {
+  const fs::path p = timing_syllables(job.inputs.syllables, job.textgrid, job.text, job.audio,
+                                      job.out / "syllables.txt", "render");
+  if (p.empty()) throw UsageError("render: a timing is required (--syllables, --textgrid or --text)");
   return p;
 }
 

@@ -75,6 +75,14 @@ struct RenderSummary {
   std::string device;
 };
 
+// The syllables of a timing as a file the planner reads: `syllables` when
+// given, else `out_file` written from a TextGrid or from text (timed by
+// flite, or aligned to `audio`); empty when no timing is given. `command`
+// names the writer in the file's comment.
+std::filesystem::path timing_syllables(const std::filesystem::path& syllables, const std::filesystem::path& textgrid,
+                                       const std::string& text, const std::filesystem::path& audio,
+                                       const std::filesystem::path& out_file, const std::string& command);
+
 // Throws UsageError (bad options, frames of another render in OUT without
 // force), InputError (a bad input) or vk::VulkanError (device lost, a
 // validation error: the run stops after writing every frame finished so far).

@@ -71,16 +71,9 @@ Scene::Scene(const vk::Context& ctx, const Animation& anim, const model::TeethMo
              const phon::Plan& plan, const Rgba8Image& wall, const SceneOptions& opt)
     : ctx_(ctx), anim_(anim), teeth_(teeth), db_(db), plan_(plan), opt_(opt), rig_(anim, opt.rig) {
   if (!teeth.upper.present) throw InputError("teeth: the model has no upper row");
-  tongue_shape_ = model::tongue_shape(teeth);
-  darkest_ = db.darkest_set_mean();
-  brightest_ = db.brightest_set_mean();
   r_ = std::make_unique<raster::Renderer>(ctx, opt.width, opt.height);
   face_ = r_->add_face(anim);
-  upper_tex_ = r_->add_texture(teeth.upper.texture);
-  if (teeth.lower.present) lower_tex_ = r_->add_texture(teeth.lower.texture);
-  wall_tex_ = r_->add_texture(wall);
-  wall_upper_ = make_wall(teeth, true);
-  wall_lower_ = make_wall(teeth, false);
+  mouth_ = std::make_unique<MouthObjects>(*r_, teeth, db, wall, opt.wall_brightness);
 
   const Landmarks& lm = rig_.landmarks(rig_.rest_frame());
   const model::HeadFrame h = model::head_frame(lm);
@@ -138,12 +131,62 @@ composite::MouthAlign Scene::align(int frame, const Camera& cam) const {
 }
 
 glm::vec3 Scene::alveolar_in_lower(int frame) const {
+  return preview::alveolar_in_lower(teeth_, rig_.upper_world(frame), rig_.lower_world(frame));
+}
+
+glm::vec3 alveolar_in_lower(const model::TeethModel& teeth, const glm::mat4& upper, const glm::mat4& lower) {
   // Behind the upper incisors, at the height of their gums' lower third.
-  const model::TeethRowModel& up = teeth_.upper;
+  const model::TeethRowModel& up = teeth.upper;
   const float z = up.centre_z + up.b[model::kTeethLayers - 1] - 0.06f;
   const glm::vec3 p_up(0.0f, 0.35f * std::max(0.05f, up.Y1), z);
-  const glm::vec4 w = rig_.upper_world(frame) * glm::vec4(p_up, 1.0f);
-  return glm::vec3(glm::inverse(rig_.lower_world(frame)) * w);
+  const glm::vec4 w = upper * glm::vec4(p_up, 1.0f);
+  return glm::vec3(glm::inverse(lower) * w);
+}
+
+MouthObjects::MouthObjects(raster::Renderer& r, const model::TeethModel& teeth, const TongueDb& db,
+                           const Rgba8Image& wall, float wall_brightness)
+    : teeth_(teeth), db_(db), wall_brightness_(wall_brightness) {
+  if (!teeth.upper.present) throw InputError("teeth: the model has no upper row");
+  tongue_shape_ = model::tongue_shape(teeth);
+  darkest_ = db.darkest_set_mean();
+  brightest_ = db.brightest_set_mean();
+  upper_tex_ = r.add_texture(teeth.upper.texture);
+  if (teeth.lower.present) lower_tex_ = r.add_texture(teeth.lower.texture);
+  wall_tex_ = r.add_texture(wall);
+  wall_upper_ = make_wall(teeth, true);
+  wall_lower_ = make_wall(teeth, false);
+}
+
+std::optional<model::TongueParams> MouthObjects::draw(raster::Renderer& r, const glm::mat4& clip,
+                                                      const glm::mat4& up, const glm::mat4& lo,
+                                                      const TongueFrame& tf) {
+  raster::DrawStyle teeth;
+  teeth.unlit = true;
+  teeth.alpha_cutout = true;
+  r.draw(teeth_.upper.mesh, clip * up, kIdUpperTeeth, upper_tex_, teeth);
+  if (teeth_.lower.present) r.draw(teeth_.lower.mesh, clip * lo, kIdLowerTeeth, lower_tex_, teeth);
+
+  raster::DrawStyle wall;
+  wall.unlit = true;
+  wall.colour = glm::vec4(glm::vec3(wall_brightness_), 1.0f);
+  r.draw(wall_upper_, clip * up, kIdWall, wall_tex_, wall);
+  r.draw(wall_lower_, clip * lo, kIdWall, wall_tex_, wall);
+
+  if (tf.image < 0) return std::nullopt;
+  auto it = tongue_tex_.find(tf.image);
+  if (it == tongue_tex_.end()) {
+    Rgba8Image img(db_.width, db_.height);
+    std::copy(db_.image(tf.image), db_.image(tf.image) + db_.image_bytes(), img.px.begin());
+    it = tongue_tex_.emplace(tf.image, r.add_texture(img)).first;
+  }
+  const model::TongueParams posed = model::pose_tongue(tongue_shape_, db_.image(tf.image), db_.width, db_.height,
+                                                       darkest_, brightest_, tf.curl,
+                                                       alveolar_in_lower(teeth_, up, lo));
+  raster::DrawStyle ts;
+  ts.unlit = true;
+  ts.alpha_cutout = true;
+  r.draw_tongue(posed, it->second, clip * lo, kIdTongue, ts);
+  return posed;
 }
 
 SceneFrame Scene::render(int frame, const View& view) {
@@ -164,37 +207,13 @@ SceneFrame Scene::render(int frame, const View& view) {
   face.outside_clockwise = false;
   r_->draw_face(face_, anim_, frame, clip, kIdFace, face);
 
-  raster::DrawStyle teeth;
-  teeth.unlit = true;
-  teeth.alpha_cutout = true;
   const glm::mat4 up = rig_.upper_world(frame), lo = rig_.lower_world(frame);
-  r_->draw(teeth_.upper.mesh, clip * up, kIdUpperTeeth, upper_tex_, teeth);
-  if (teeth_.lower.present) r_->draw(teeth_.lower.mesh, clip * lo, kIdLowerTeeth, lower_tex_, teeth);
-
-  raster::DrawStyle wall;
-  wall.unlit = true;
-  wall.colour = glm::vec4(glm::vec3(opt_.wall_brightness), 1.0f);
-  r_->draw(wall_upper_, clip * up, kIdWall, wall_tex_, wall);
-  r_->draw(wall_lower_, clip * lo, kIdWall, wall_tex_, wall);
-
-  if (frame < int(plan_.frames.size())) {
-    const im::TongueFrame tf = im::tongue_frame(plan_, db_, frame);
-    if (tf.image >= 0) {
-      auto it = tongue_tex_.find(tf.image);
-      if (it == tongue_tex_.end()) {
-        Rgba8Image img(db_.width, db_.height);
-        std::copy(db_.image(tf.image), db_.image(tf.image) + db_.image_bytes(), img.px.begin());
-        it = tongue_tex_.emplace(tf.image, r_->add_texture(img)).first;
-      }
-      out.tongue = model::pose_tongue(tongue_shape_, db_.image(tf.image), db_.width, db_.height, darkest_, brightest_,
-                                      tf.curl, alveolar_in_lower(frame));
-      raster::DrawStyle ts;
-      ts.unlit = true;
-      ts.alpha_cutout = true;
-      r_->draw_tongue(out.tongue, it->second, clip * lo, kIdTongue, ts);
-      out.tongue_image = tf.image;
-      out.curl = tf.curl;
-    }
+  TongueFrame tf;
+  if (frame < int(plan_.frames.size())) tf = im::tongue_frame(plan_, db_, frame);
+  if (auto posed = mouth_->draw(*r_, clip, up, lo, tf)) {
+    out.tongue = *posed;
+    out.tongue_image = tf.image;
+    out.curl = tf.curl;
   }
   out.upper_tip = rig_.upper_tip(frame);
   out.lower_tip = rig_.lower_tip(frame);

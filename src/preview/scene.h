@@ -31,6 +31,7 @@
 #include <glm/glm.hpp>
 #include <map>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "composite/mouth_align.h"
@@ -41,6 +42,7 @@
 #include "model/tongue_model.h"
 #include "mouthdb/mouth_db.h"
 #include "raster/raster.h"
+#include "tonguedb/schedule.h"
 
 namespace im {
 struct TongueDb;
@@ -102,6 +104,39 @@ struct SceneFrame {
 // uv in [0, 1].
 Mesh make_wall(const model::TeethModel& teeth, bool upper, float overlap = 0.25f);
 
+// Behind the upper incisors (the tongue tip's contact point) in the lower
+// row's space, for the rows' model matrices `upper` and `lower`.
+glm::vec3 alveolar_in_lower(const model::TeethModel& teeth, const glm::mat4& upper, const glm::mat4& lower);
+
+// The inner mouth's objects in one renderer: the two teeth rows, the two
+// wall halves and the tongue (its textures added on first use), drawn for
+// the rows' model matrices. Shared by the animation's Scene and the filmed
+// face of `restore` (pipeline/restore_job.h). Keeps references to `teeth`
+// and `db`.
+class MouthObjects {
+ public:
+  MouthObjects(raster::Renderer& r, const model::TeethModel& teeth, const TongueDb& db, const Rgba8Image& wall,
+               float wall_brightness);
+  // Draws the rows and the wall under `clip` (clip from world) with the
+  // rows' model matrices (row space -> world), and the tongue when
+  // tf.image >= 0: its posed parameters, else nullopt.
+  std::optional<model::TongueParams> draw(raster::Renderer& r, const glm::mat4& clip, const glm::mat4& upper,
+                                          const glm::mat4& lower, const TongueFrame& tf);
+  const model::TongueShape& tongue_shape() const { return tongue_shape_; }
+  double darkest_mean() const { return darkest_; }
+  double brightest_mean() const { return brightest_; }
+
+ private:
+  const model::TeethModel& teeth_;
+  const TongueDb& db_;
+  float wall_brightness_;
+  model::TongueShape tongue_shape_;
+  double darkest_ = 0, brightest_ = 0;
+  int upper_tex_ = -1, lower_tex_ = -1, wall_tex_ = -1;
+  Mesh wall_upper_, wall_lower_;
+  std::map<int, int> tongue_tex_;  // database image -> renderer texture
+};
+
 class Scene {
  public:
   // Keeps references to everything given; they must outlive the scene.
@@ -114,9 +149,9 @@ class Scene {
   composite::MouthAlign align(int frame, const Camera& cam) const;
 
   const model::MouthRig& rig() const { return rig_; }
-  const model::TongueShape& tongue_shape() const { return tongue_shape_; }
-  double darkest_mean() const { return darkest_; }
-  double brightest_mean() const { return brightest_; }
+  const model::TongueShape& tongue_shape() const { return mouth_->tongue_shape(); }
+  double darkest_mean() const { return mouth_->darkest_mean(); }
+  double brightest_mean() const { return mouth_->brightest_mean(); }
   // The alveolar point (behind the upper incisors) in the lower row space at a frame.
   glm::vec3 alveolar_in_lower(int frame) const;
 
@@ -128,12 +163,9 @@ class Scene {
   const phon::Plan& plan_;
   SceneOptions opt_;
   model::MouthRig rig_;
-  model::TongueShape tongue_shape_;
-  double darkest_ = 0, brightest_ = 0;
   std::unique_ptr<raster::Renderer> r_;
-  int face_ = -1, upper_tex_ = -1, lower_tex_ = -1, wall_tex_ = -1;
-  Mesh wall_upper_, wall_lower_;
-  std::map<int, int> tongue_tex_;  // database image -> renderer texture
+  int face_ = -1;
+  std::unique_ptr<MouthObjects> mouth_;
   glm::vec3 mouth_centre_head_{0};  // rest inner-lip midpoint in the rest head frame
   float mouth_half_width_ = 0;      // metres
 };

@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 
 #include "core/error.h"
@@ -67,6 +68,19 @@ std::vector<glm::vec2> detect_face_landmarks(const Rgba8Image& image, const std:
   const std::string name = image_path.string();
   if (image.empty() || image.width <= 0 || image.height <= 0)
     throw InputError(where(name, "landmarks", "no face found (empty image)"));
+  std::optional<std::vector<glm::vec2>> pts = find_face_landmarks(image, image_path, predictor);
+  if (!pts)
+    throw InputError(where(name, "landmarks",
+                           "no face found by dlib's frontal face detector (give a landmarks file with the 68 iBUG "
+                           "points)"));
+  return std::move(*pts);
+}
+
+std::optional<std::vector<glm::vec2>> find_face_landmarks(const Rgba8Image& image,
+                                                          const std::filesystem::path& image_path,
+                                                          const std::filesystem::path& predictor) {
+  const std::string name = image_path.string();
+  if (image.empty() || image.width <= 0 || image.height <= 0) return std::nullopt;
   dlib::array2d<dlib::rgb_pixel> img(image.height, image.width);
   for (int y = 0; y < image.height; ++y)
     for (int x = 0; x < image.width; ++x) {
@@ -88,10 +102,7 @@ std::vector<glm::vec2> detect_face_landmarks(const Rgba8Image& image, const std:
       r = dlib::rectangle(long(r.left() * scale), long(r.top() * scale), long(r.right() * scale),
                           long(r.bottom() * scale));
   }
-  if (faces.empty())
-    throw InputError(where(name, "landmarks",
-                           "no face found by dlib's frontal face detector (give a landmarks file with the 68 iBUG "
-                           "points)"));
+  if (faces.empty()) return std::nullopt;
   const dlib::rectangle* best = &faces[0];
   for (const auto& r : faces)
     if (r.area() > best->area()) best = &r;

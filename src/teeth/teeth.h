@@ -63,6 +63,12 @@ struct ExtractOptions {
 std::vector<glm::vec2> detect_face_landmarks(const Rgba8Image& image, const std::filesystem::path& image_path,
                                              const std::filesystem::path& predictor);
 
+// The same, or nullopt when dlib finds no face (a missing or unreadable
+// predictor still throws).
+std::optional<std::vector<glm::vec2>> find_face_landmarks(const Rgba8Image& image,
+                                                          const std::filesystem::path& image_path,
+                                                          const std::filesystem::path& predictor);
+
 // The whole extraction. `in.points` empty: the landmarks are detected.
 // Throws InputError "FILE: teeth: ..." when no teeth can be found (no upper
 // row: never guessed). A missing lower row is not an error: lower.found is
