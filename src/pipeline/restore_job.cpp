@@ -343,9 +343,13 @@ RestoreSummary run_restore(const RestoreJob& job, const Say& say) {
   std::string name;
   fs::path path;
   json stage_ms = json::object();
-  for (int f = 0; src.next(img, name, path); ++f) {
+  for (int f = 0;; ++f) {
+    auto td = Clock::now();
+    if (!src.next(img, name, path)) break;
+    const double read_ms = ms_since(td);
     if (!job.frames.empty() && !want.count(f)) continue;  // (a video's count may be an estimate: all means all)
     json e;
+    e["read_ms"] = read_ms;  // the image's decode, or the video frame's
     e["frame"] = f;
     e["source"] = src.is_video() ? job.input.string() + "#" + std::to_string(f) : path.string();
     auto t = Clock::now();
@@ -383,7 +387,9 @@ RestoreSummary run_restore(const RestoreJob& job, const Say& say) {
       write_grey_atomic(job.out / "mask" / (stem + ".png"), img.width, img.height, rf.mask.data());
       write_image_atomic(job.out / "raster" / (stem + ".png"), rf.raster);
     }
+    e["write_ms"] = ms_since(t);
     if (!job.video.empty()) {
+      t = Clock::now();
       if (!mp4) {
         video::EncodeOptions eo;
         eo.fps = fps;
@@ -391,15 +397,15 @@ RestoreSummary run_restore(const RestoreJob& job, const Say& say) {
         mp4 = std::make_unique<video::Mp4Writer>(job.video, img.width, img.height, eo);
       }
       mp4->add(rf.out, e["source"].get<std::string>());
+      e["encode_ms"] = ms_since(t);
     }
-    e["write_ms"] = ms_since(t);
     if (rf.restored && prev_restored) {
       const FlickerPair fp = flicker_pair(prev.raster, prev.out, prev.mask, rf.raster, rf.out, rf.mask);
       flicker.push_back(fp);
       e["flicker_output"] = fp.output;
       e["flicker_raster"] = fp.raster;
     }
-    for (const char* k : {"landmarks_ms", "pose_ms", "raster_ms", "chain_ms", "write_ms"})
+    for (const char* k : {"read_ms", "landmarks_ms", "pose_ms", "raster_ms", "chain_ms", "write_ms", "encode_ms"})
       if (e.contains(k)) stage_ms[k] = stage_ms.value(k, 0.0) + e[k].get<double>();
     ++sum.frames;
     (rf.restored ? sum.restored : sum.passed)++;
@@ -409,7 +415,11 @@ RestoreSummary run_restore(const RestoreJob& job, const Say& say) {
     tell(say, format("restore: frame %d %s (%d/%zu)", f, e["status"].get<std::string>().c_str(), sum.frames,
                      wanted.size()));
   }
-  if (mp4) mp4->finish();
+  if (mp4) {
+    const auto t = Clock::now();
+    mp4->finish();
+    stage_ms["encode_ms"] = stage_ms.value("encode_ms", 0.0) + ms_since(t);
+  }
   sum.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
   json j;
