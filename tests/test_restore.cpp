@@ -252,6 +252,25 @@ TEST_F(RestoreCli, FramesWithoutAFaceArePassedThroughAndListed) {
   EXPECT_NE(bad.err.find("none.json"), std::string::npos) << bad.err;
 }
 
+TEST_F(RestoreCli, ATimingPutsTheTongueOnItsScheduleEvenWhenItOutlastsTheInput) {
+  // "te" at frame 0: the tongue of D-A(te)-B(ta) in its "in" part; the
+  // timing runs past the one-frame input (planned whole, not refused).
+  std::ofstream(dir_.path() / "syl.txt") << "te: 0\nta: 8\n_: 20\n";
+  const fs::path out = dir_.path() / "out";
+  const auto r = im::test::run_cli("restore -q --no-detail --input " + q(dir_.path() / "target.png") + " " + common() +
+                                       " --syllables " + q(dir_.path() / "syl.txt") + " --out " + q(out),
+                                   dir_.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(im::test::slurp(out / "restore.json"));
+  EXPECT_GE(j["frames"][0]["tongue_image"].get<int>(), 0);
+  // Without a timing no tongue is drawn.
+  const auto r2 = im::test::run_cli("restore -q --no-detail --force --input " + q(dir_.path() / "target.png") + " " +
+                                        common() + " --out " + q(out),
+                                    dir_.path());
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  EXPECT_EQ(json::parse(im::test::slurp(out / "restore.json"))["frames"][0]["tongue_image"], -1);
+}
+
 TEST_F(RestoreCli, AVideoKeepsItsRateAndSpeechAndGetsAFlickerScore) {
   // Six frames of the photo drifting 2 px a frame, at 24000/1001 fps, with speech.
   const Rgba8Image photo = im::read_image(dir_.path() / "target.png");

@@ -405,9 +405,7 @@ EvalSummary run_eval(const EvalJob& job, const Say& say) {
         if (mask[i]) cut.px[i * 4] = cut.px[i * 4 + 1] = cut.px[i * 4 + 2] = 128;
       TongueFrame tf;
       if (!tg.syllables.empty()) {
-        const auto syl = load_syllable_file(tg.syllables, tg.frame + 1);
-        const phon::Plan plan = phon::plan_tongue(syl, tg.frame + 1, shapes_from_db(tongue_db));
-        tf = tongue_frame(plan, tongue_db, tg.frame);
+        tf = tongue_frame(plan_timing(tg.syllables, tg.frame + 1, tongue_db), tongue_db, tg.frame);
       }
       TongueFrame still_tf;
       still_tf.image = still;

@@ -74,6 +74,12 @@ std::unique_ptr<RestoreTeeth> load_restore_teeth(const fs::path& photo, const fs
   return t;
 }
 
+phon::Plan plan_timing(const fs::path& syllables, int frames, const TongueDb& db) {
+  const std::vector<phon::ParsedSyllable> syl = load_syllable_file(syllables);
+  const int n = syl.empty() ? frames : std::max(frames, syl.back().frame + kAnimationFps);
+  return phon::plan_tongue(syl, n, shapes_from_db(db));
+}
+
 std::vector<uint8_t> inner_lip_mask(const std::vector<glm::vec2>& lm, int width, int height, int* pixels) {
   cv::Mat m(height, width, CV_8UC1, cv::Scalar(0));
   std::vector<cv::Point> poly;
@@ -325,8 +331,7 @@ RestoreSummary run_restore(const RestoreJob& job, const Say& say) {
   std::optional<phon::Plan> plan;
   const fs::path syl = timing_syllables(job.syllables, job.textgrid, job.text, job.audio, job.out / "syllables.txt",
                                         "restore");
-  if (!syl.empty())
-    plan = phon::plan_tongue(load_syllable_file(syl, plan_frames), plan_frames, shapes_from_db(tongue_db));
+  if (!syl.empty()) plan = plan_timing(syl, plan_frames, tongue_db);
 
   vk::Context ctx(context_options(job.device));
   Restorer restorer(ctx, tongue_db, wall, job.mouth_db, job.cpu, job.search, job.options.detail);

@@ -42,6 +42,7 @@
 #include "model/face_pose.h"
 #include "model/teeth_model.h"
 #include "mouthdb/mouth_db.h"
+#include "phonetics/planner.h"
 #include "pipeline/progress.h"
 #include "teeth/teeth.h"
 #include "tonguedb/schedule.h"
@@ -65,6 +66,11 @@ struct RestoreTeeth {
 // `landmarks` empty: dlib's detector. InputError naming the photo.
 std::unique_ptr<RestoreTeeth> load_restore_teeth(const std::filesystem::path& photo,
                                                  const std::filesystem::path& landmarks);
+
+// The tongue's schedule of a syllable file over at least `frames` frames
+// (30 fps): a timing that goes on past them is planned whole (to one second
+// after its last syllable starts), the frames showing its beginning.
+phon::Plan plan_timing(const std::filesystem::path& syllables, int frames, const TongueDb& db);
 
 // The inner-lip polygon (points 60-67) filled: 255 inside, width * height bytes.
 std::vector<uint8_t> inner_lip_mask(const std::vector<glm::vec2>& lm, int width, int height, int* pixels = nullptr);
