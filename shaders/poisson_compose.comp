@@ -5,6 +5,9 @@
 // elsewhere, alpha from the frame. Exact in float: for v = g + h >= 0 the
 // result is floor(v + 1/2) = g + floor(h) + (h >= floor(h) + 1/2), each
 // term exact for |h| <= 1024 (beyond, the clamp decides anyway).
+// pc.luma != 0: the correction on luminance only (DetailOptions::
+// luma_poisson): every channel gets hY = 0.299 h.r + 0.587 h.g + 0.114 h.b,
+// the chroma stays the guide's (poisson_luma_to_image on the CPU).
 #include "poisson_config.h"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(std430, binding = 0) readonly buffer Frame { uint frame_px[]; };
@@ -24,6 +27,7 @@ void main() {
     int p = by * pc.w0 + bx;
     if (((omega_w[p >> 2] >> (8 * (p & 3))) & 0xffu) != 0u) {
       vec3 hv = h[p].rgb;
+      if (pc.luma != 0) hv = vec3(dot(hv, vec3(0.299, 0.587, 0.114)));
       uint g = guide_px[P], o = f & 0xff000000u;
       for (int c = 0; c < 3; ++c) {
         float hc = clamp(hv[c], -1024.0, 1024.0);

@@ -65,6 +65,6 @@
   int w; int bx; int by; int w0; \
   int h0; int w1; int f1_base; int list_off; \
   int list_n; int ring_off; int ring_n; int ring; \
-  int slot; int h_img; int pad0; int pad1;
+  int slot; int h_img; int luma; int pad1;
 
 #endif

@@ -87,10 +87,11 @@ size_t count_diff(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) 
 // Checks one frame through both chains; returns the chain's result.
 pipeline::FrameChain::Result expect_same(pipeline::FrameChain& chain, HostChain& host, const Rgba8Image& raster,
                                          const std::vector<uint8_t>& mask, const composite::MouthAlign& a,
-                                         bool seamless, const std::string& what) {
-  SCOPED_TRACE(what + (seamless ? " seamless" : " no seamless"));
+                                         bool seamless, const std::string& what, bool keep_colour = false) {
+  SCOPED_TRACE(what + (seamless ? " seamless" : " no seamless") + (keep_colour ? " shifted patches, luma" : ""));
   DetailOptions opt;
   opt.seamless = seamless;
+  opt.shift_patches = opt.luma_poisson = keep_colour;  // issue 14's variants
   const HostChain::Result want = host.run(raster, mask, a, opt);
   // The host chain's stages are the references (the MouthWarp tests check
   // more): the crop and its mask.
@@ -102,7 +103,22 @@ pipeline::FrameChain::Result expect_same(pipeline::FrameChain& chain, HostChain&
               got.detail.poisson_iterations, got.submits, got.downloads);
   EXPECT_EQ(got.frame.width, raster.width);
   EXPECT_EQ(got.frame.height, raster.height);
-  EXPECT_EQ(count_diff(got.frame.px, want.pasted.frame.px), 0u) << "frame bytes differ";
+  if (keep_colour) {
+    // The luminance-only correction's float dot may round apart between the
+    // host's composition (HostChain) and the shader's (FrameChain): one level
+    // on a few pixels at most.
+    int worst = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < got.frame.px.size(); ++i) {
+      const int d = std::abs(int(got.frame.px[i]) - int(want.pasted.frame.px[i]));
+      worst = std::max(worst, d);
+      n += d != 0;
+    }
+    EXPECT_LE(worst, 1);
+    EXPECT_LE(n, got.frame.px.size() / 1000) << "bytes differing";
+  } else {
+    EXPECT_EQ(count_diff(got.frame.px, want.pasted.frame.px), 0u) << "frame bytes differ";
+  }
   EXPECT_EQ(count_diff(got.alpha, want.pasted.alpha), 0u) << "alpha bytes differ";
   EXPECT_EQ(got.detail.searched, want.detail.searched);
   EXPECT_EQ(got.detail.poisson_iterations, want.detail.poisson_iterations);
@@ -242,9 +258,11 @@ TEST_F(FrameChain, SameBytesOnNoiseOfAwkwardSizes) {
     for (size_t i = 0; i < mask.size(); ++i)
       if (n[i] < 20) mask[i] = mask[i] ? 127 : 128;
     for (bool seamless : {true, false})
-      expect_same(chain, host, raster, mask, a, seamless,
-                  std::to_string(c.fw) + "x" + std::to_string(c.fh) + " db " + std::to_string(c.dw) + "x" +
-                      std::to_string(c.dh));
+      for (bool keep_colour : {false, true})
+        expect_same(chain, host, raster, mask, a, seamless,
+                    std::to_string(c.fw) + "x" + std::to_string(c.fh) + " db " + std::to_string(c.dw) + "x" +
+                        std::to_string(c.dh),
+                    keep_colour);
   }
 }
 

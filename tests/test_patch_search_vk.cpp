@@ -220,5 +220,35 @@ TEST_F(VkPatchSearchTest, BlendEqualsCpuReference) {
   }
 }
 
+TEST_F(VkPatchSearchTest, ShiftedBlendEqualsCpuReferenceAndTakesTheQuerysColour) {
+  for (auto [W, H, N] : {std::tuple{37, 29, 5}, std::tuple{97, 61, 9}, std::tuple{241, 201, 40}}) {
+    auto db = noise(size_t(N) * W * H * 4, 41 + W);
+    Rgba8Image input(W, H);
+    input.px = noise(size_t(W) * H * 4, 42 + W);
+    for (size_t i = 0; i < input.px.size(); i += 4) input.px[i] = uint8_t(input.px[i] / 4 + 180);  // a red query
+    MouthDbView v{W, H, N, db.data()};
+    Grid g = Grid::for_size(W, H);
+    std::vector<uint8_t> mask = test::ellipse_mask(W, H, W * 0.45, H * 0.5, W * 0.3, H * 0.25);
+    auto queries = searched_patches(g, mask.data());
+    VkPatchSearch s(ctx(), v);
+    auto nnf = s.search(input.px.data(), queries);
+    std::vector<uint8_t> cov_gpu, cov_cpu;
+    const Rgba8Image a = s.blend(input, nnf, &cov_gpu, nullptr, true);
+    const Rgba8Image b = blend_patches_cpu(input, v, nnf, &cov_cpu, true);
+    EXPECT_EQ(cov_gpu, cov_cpu);
+    EXPECT_TRUE(a.px == b.px) << W << "x" << H << ": integer blending should be bit-equal";
+    // The database is grey noise, the query red: shifted patches carry the red.
+    const Rgba8Image plain = blend_patches_cpu(input, v, nnf, nullptr, false);
+    double red_shift = 0, red_plain = 0, red_in = 0;
+    int n = 0;
+    for (size_t i = 0; i < cov_cpu.size(); ++i)
+      if (cov_cpu[i]) red_shift += b.px[4 * i], red_plain += plain.px[4 * i], red_in += input.px[4 * i], ++n;
+    ASSERT_GT(n, 0);
+    // (Not exactly the query's: a patch's shift is its mean's, clamped at 255.)
+    EXPECT_GT(std::fabs(red_plain - red_in) / n, 20.0) << W << "x" << H;
+    EXPECT_LT(std::fabs(red_shift - red_in), 0.25 * std::fabs(red_plain - red_in)) << W << "x" << H;
+  }
+}
+
 }  // namespace
 }  // namespace im

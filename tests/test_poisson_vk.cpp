@@ -113,6 +113,44 @@ TEST_F(PoissonVk, PhotoMouthRegion) {
   check_against_reference(solver, frame, guide, omega, "photo 241x201, ellipse 150x70");
 }
 
+TEST_F(PoissonVk, LumaCorrectionMatchesTheCpuAndKeepsTheGuidesChroma) {
+  for (auto [w, h] : {std::pair{97, 61}, std::pair{241, 201}}) {
+    const Rgba8Image frame = random_image(w, h, 21 + w), guide = random_image(w, h, 22 + w);
+    const std::vector<uint8_t> mask = ellipse_mask(w, h, w * 0.5, h * 0.5, w * 0.3, h * 0.2);
+    const std::vector<uint8_t> omega = seamless_region(w, h, mask, std::vector<uint8_t>(size_t(w) * h, 1));
+    VkPoisson solver(ctx());
+    VkPoissonOptions o;
+    o.luma = true;
+    VkPoissonStats st;
+    const Rgba8Image gpu = solver.solve(frame, guide, omega, o, &st);
+    EXPECT_TRUE(st.converged);
+    const Rgba8Image cpu = poisson_luma_to_image(poisson_solve_reference(frame, guide, omega), frame, guide, omega);
+    double sum = 0;
+    int worst = 0, n = 0, spread = 0;
+    for (size_t p = 0; p < omega.size(); ++p) {
+      if (!omega[p]) {
+        ASSERT_EQ(std::memcmp(&gpu.px[p * 4], &frame.px[p * 4], 3), 0);
+        continue;
+      }
+      int lo = 999, hi = -999;
+      bool clamped = false;
+      for (int c = 0; c < 3; ++c) {
+        const int d = std::abs(int(gpu.px[p * 4 + c]) - int(cpu.px[p * 4 + c]));
+        worst = std::max(worst, d);
+        sum += d;
+        const int dg = int(gpu.px[p * 4 + c]) - int(guide.px[p * 4 + c]);
+        clamped |= gpu.px[p * 4 + c] == 0 || gpu.px[p * 4 + c] == 255;
+        lo = std::min(lo, dg), hi = std::max(hi, dg);
+      }
+      if (!clamped) spread = std::max(spread, hi - lo);
+      ++n;
+    }
+    EXPECT_LE(sum / (3.0 * n), 0.5) << w << "x" << h;
+    EXPECT_LE(worst, 2) << w << "x" << h;
+    EXPECT_LE(spread, 1) << "one correction for the three channels (rounding aside)";
+  }
+}
+
 TEST_F(PoissonVk, WholeFrameInterior) {
   // The largest Omega the pipeline can give at 241 x 201: every interior
   // pixel (the loop-iteration budget of the coarse workgroup holds).

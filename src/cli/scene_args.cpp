@@ -70,6 +70,22 @@ void parse_size(const std::string& s, int& w, int& h) {
   if (w < 16 || h < 16 || w > 8192 || h > 8192) throw bad();
 }
 
+void add_poisson_colour_option(CLI::App* c, std::string& colour) {
+  c->add_option("--poisson-colour", colour,
+                "The seamless transition's correction: rgb (per channel, the paper's) or luma (luminance only, "
+                "the chroma stays the blend's; docs/detail.md)")
+      ->check(CLI::IsMember({"rgb", "luma"}))
+      ->capture_default_str();
+}
+
+void add_patch_colour_option(CLI::App* c, std::string& colour) {
+  c->add_option("--patch-colour", colour,
+                "The blended patches' colour: database (as found, the paper's) or shifted (each moved to its query "
+                "patch's mean colour: the frame's colour with the database's detail; docs/detail.md)")
+      ->check(CLI::IsMember({"database", "shifted"}))
+      ->capture_default_str();
+}
+
 void add_search_options(CLI::App* c, std::string& search, bool& exhaustive) {
   c->add_option("--search", search,
                 "The exact patch search: pruned (bounds rule candidates out; the same answer), exhaustive (brute "

@@ -29,6 +29,10 @@ void parse_size(const std::string& s, int& w, int& h);
 
 // --search auto|pruned|exhaustive and --exhaustive (detail, render).
 void add_search_options(CLI::App* c, std::string& search, bool& exhaustive);
+// --poisson-colour rgb|luma (DetailOptions::luma_poisson; default rgb, the paper's).
+void add_poisson_colour_option(CLI::App* c, std::string& colour);
+// --patch-colour database|shifted (DetailOptions::shift_patches; default database, the paper's).
+void add_patch_colour_option(CLI::App* c, std::string& colour);
 // The mode they give (--exhaustive wins; UsageError for both with another mode).
 SearchMode search_mode(const std::string& search, bool exhaustive);
 

@@ -1,4 +1,5 @@
 // CPU reference of overlap blending (see detail/blend.h and method.md).
+#include <algorithm>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -9,7 +10,7 @@
 namespace im {
 
 Rgba8Image blend_patches_cpu(const Rgba8Image& input, const MouthDbView& db,
-                             const std::vector<NnfEntry>& nnf, std::vector<uint8_t>* covered) {
+                             const std::vector<NnfEntry>& nnf, std::vector<uint8_t>* covered, bool shift) {
   const int w = input.width, h = input.height;
   if (input.px.size() != size_t(w) * size_t(h) * 4)
     throw std::invalid_argument("blend_patches_cpu: input pixel buffer does not match its size");
@@ -24,6 +25,7 @@ Rgba8Image blend_patches_cpu(const Rgba8Image& input, const MouthDbView& db,
   // only if the NNF repeats entries); a weight is <= 9 and a value <= 255, so
   // 64-bit sums and 32-bit weight sums cannot overflow.
   std::vector<uint64_t> acc(n * 3, 0);
+  std::vector<int64_t> sacc(shift ? n * 3 : 0, 0);  // shift: sum of w (36 v + Sq - Sc)
   std::vector<uint32_t> wsum(n, 0);
 
   for (const NnfEntry& e : nnf) {
@@ -34,6 +36,14 @@ Rgba8Image blend_patches_cpu(const Rgba8Image& input, const MouthDbView& db,
                                   std::to_string(e.src_col) + "," + std::to_string(e.src_row) +
                                   ") is outside the grid or database");
     const uint8_t* src = db.image(e.image);
+    int64_t dq[3] = {0, 0, 0};  // Sq - Sc per channel
+    if (shift)
+      for (int j = 0; j < kPatch; ++j)
+        for (int i = 0; i < kPatch; ++i) {
+          const uint8_t* a = &input.px[(size_t(kStride * e.row + j) * w + kStride * e.col + i) * 4];
+          const uint8_t* b = src + (size_t(kStride * e.src_row + j) * w + kStride * e.src_col + i) * 4;
+          for (int c = 0; c < 3; ++c) dq[c] += int64_t(a[c]) - int64_t(b[c]);
+        }
     for (int j = 0; j < kPatch; ++j) {
       const int y = kStride * e.row + j, sy = kStride * e.src_row + j;
       for (int i = 0; i < kPatch; ++i) {
@@ -44,6 +54,8 @@ Rgba8Image blend_patches_cpu(const Rgba8Image& input, const MouthDbView& db,
         acc[p * 3 + 0] += uint64_t(wt) * s[0];
         acc[p * 3 + 1] += uint64_t(wt) * s[1];
         acc[p * 3 + 2] += uint64_t(wt) * s[2];
+        if (shift)
+          for (int c = 0; c < 3; ++c) sacc[p * 3 + c] += int64_t(wt) * (36 * int64_t(s[c]) + dq[c]);
         wsum[p] += wt;
       }
     }
@@ -55,6 +67,14 @@ Rgba8Image blend_patches_cpu(const Rgba8Image& input, const MouthDbView& db,
     const uint64_t W = wsum[p];
     if (W == 0) continue;  // covered by no patch: keep the input pixel
     for (int c = 0; c < 3; ++c) out.px[p * 4 + c] = uint8_t((acc[p * 3 + c] + W / 2) / W);
+    if (shift) {
+      const int64_t W36 = 36 * int64_t(W);
+      for (int c = 0; c < 3; ++c) {
+        const int64_t num = sacc[p * 3 + c] + W36 / 2;
+        const int64_t fl = num >= 0 ? num / W36 : -((-num + W36 - 1) / W36);
+        out.px[p * 4 + c] = uint8_t(std::clamp<int64_t>(fl, 0, 255));
+      }
+    }
     // alpha (px[p*4+3]) stays the input's
     if (covered) (*covered)[p] = 1;
   }

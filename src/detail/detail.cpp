@@ -106,11 +106,11 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
   Rgba8Image blended;
   if (m.gpu) {
     double ms = 0;
-    blended = m.gpu->blend(frame, nnf, &covered, &ms);
+    blended = m.gpu->blend(frame, nnf, &covered, &ms, opt.shift_patches);
     st.blend_gpu_ms = ms;
     st.gpu_ms += ms;
   } else {
-    blended = blend_patches_cpu(frame, m.view, nnf, &covered);
+    blended = blend_patches_cpu(frame, m.view, nnf, &covered, opt.shift_patches);
   }
   st.blend_ms = ms_since(t);
 
@@ -120,7 +120,9 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
     std::vector<uint8_t> omega = seamless_region(m.W, m.H, mask, covered);
     if (m.poisson) {
       VkPoissonStats ps;
-      out = m.poisson->solve(frame, out, omega, VkPoissonOptions{}, &ps);
+      VkPoissonOptions po;
+      po.luma = opt.luma_poisson;
+      out = m.poisson->solve(frame, out, omega, po, &ps);
       st.gpu_ms += ps.gpu_ms;
       st.poisson_gpu_ms = ps.gpu_ms;
       st.poisson_iterations = ps.cycles;
@@ -131,7 +133,8 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
                                  " levels after " + std::to_string(ps.cycles) + " V-cycles)");
     } else {
       st.poisson_unknowns = int(std::count_if(omega.begin(), omega.end(), [](uint8_t v) { return v != 0; }));
-      out = poisson_to_image(poisson_solve_reference(frame, out, omega), frame);
+      const PoissonSolution sol = poisson_solve_reference(frame, out, omega);
+      out = opt.luma_poisson ? poisson_luma_to_image(sol, frame, out, omega) : poisson_to_image(sol, frame);
     }
     st.poisson_ms = ms_since(t);
   }

@@ -24,6 +24,16 @@ enum class Backend {
 
 struct DetailOptions {
   bool seamless = true;  // run the Poisson seamless transition
+  // The Poisson correction on luminance only (issue 14): f = g + Y(h) (1, 1, 1)
+  // with h = f_rgb - g the per-channel solution's correction and Y the Rec.
+  // 601 weights; the chroma stays the blend's (the guide's). false: the
+  // paper's per-channel transition.
+  bool luma_poisson = false;
+  // Mean-shifted patches (issue 14): each selected patch is moved by its
+  // query patch's mean colour minus its own before blending (detail/blend.h),
+  // so the blend keeps the frame's colour and takes the database's detail.
+  // The search is unchanged. false: the paper's blend.
+  bool shift_patches = false;
 };
 
 struct DetailStats {

@@ -33,7 +33,7 @@ struct GatherPC {
   int width, height, n_queries, chunk_first_image, chunk_images, pitch, image_stride, pad0;
 };
 struct BlendPC {
-  int width, height, cols, rows;
+  int width, height, cols, rows, shift;
 };
 struct RunGpu {
   int col0, row;
@@ -357,7 +357,7 @@ struct VkPatchSearch::Impl {
   // into `in_b` -> `out_b`, `cov_b`.
   void record_blend(vk::Recorder& rec, size_t n, const vk::Buffer& in_b, const vk::Buffer& cell_b,
                     const vk::Buffer& sel_b, const vk::Buffer& patches_b, const vk::Buffer& out_b,
-                    const vk::Buffer& cov_b, bool host_fill = false) const {
+                    const vk::Buffer& cov_b, bool host_fill = false, bool shift = false) const {
     set(rec, patches_b, 0u, std::max<size_t>(n, 1) * 36 * 4, host_fill);
     rec.timestamp("blend");
     if (n > 0) {
@@ -370,7 +370,7 @@ struct VkPatchSearch::Impl {
                      &pc, sizeof pc, gx, gy);
       }
     }
-    BlendPC bpc{W, H, cols, rows};
+    BlendPC bpc{W, H, cols, rows, shift ? 1 : 0};
     rec.dispatch(*blend_k,
                  {vk::Binding::buffer_of(in_b), vk::Binding::buffer_of(cell_b), vk::Binding::buffer_of(patches_b),
                   vk::Binding::buffer_of(out_b), vk::Binding::buffer_of(cov_b)},
@@ -517,7 +517,7 @@ bool VkPatchSearch::record_read_counts(vk::Recorder& rec, std::vector<uint32_t>&
 }
 
 Rgba8Image VkPatchSearch::blend(const Rgba8Image& input, const std::vector<NnfEntry>& nnf,
-                                std::vector<uint8_t>* covered, double* gpu_ms) {
+                                std::vector<uint8_t>* covered, double* gpu_ms, bool shift) {
   Impl& m = *impl_;
   if (input.width != m.W || input.height != m.H)
     throw std::invalid_argument("VkPatchSearch::blend: input size differs from the database's");
@@ -544,7 +544,7 @@ Rgba8Image VkPatchSearch::blend(const Rgba8Image& input, const std::vector<NnfEn
   rec.upload(in_b, input.px.data(), px * 4);
   rec.upload(cell_b, cell.data(), cell.size() * 4);
   rec.upload(sel_b, sel.data(), sel.size() * 4);
-  m.record_blend(rec, nnf.size(), in_b, cell_b, sel_b, patches_b, out_b, cov_b);
+  m.record_blend(rec, nnf.size(), in_b, cell_b, sel_b, patches_b, out_b, cov_b, false, shift);
   Rgba8Image out(m.W, m.H);
   rec.download(out_b, out.px.data(), px * 4);
   std::vector<uint32_t> cov;
@@ -608,7 +608,7 @@ void VkPatchSearch::record_search(vk::Recorder& rec, const vk::Buffer& frame, co
 }
 
 void VkPatchSearch::record_blend(vk::Recorder& rec, const vk::Buffer& frame, const std::vector<PatchPos>& queries,
-                                 const vk::Buffer& nnf, const vk::Buffer& out) {
+                                 const vk::Buffer& nnf, const vk::Buffer& out, bool shift) {
   Impl& m = *impl_;
   check_device_queries(queries, m.cols, m.rows, "record_blend");
   const size_t px = size_t(m.W) * m.H;
@@ -623,7 +623,7 @@ void VkPatchSearch::record_blend(vk::Recorder& rec, const vk::Buffer& frame, con
   m.fit(s.patches, std::max<size_t>(queries.size(), 1) * 36 * 4);
   m.fit(s.cov, px * 4);
   Impl::put(rec, s.cell, cell.data(), cell.size() * 4);
-  m.record_blend(rec, queries.size(), frame, s.cell, nnf, s.patches, out, s.cov, true);
+  m.record_blend(rec, queries.size(), frame, s.cell, nnf, s.patches, out, s.cov, true, shift);
 }
 
 }  // namespace im

@@ -61,8 +61,9 @@ class VkPatchSearch {
   // blend_patches_cpu: the selected patches of `nnf` (one per searched query
   // patch, as search() returns) are blended into `input` (RGBA8, database
   // size). `covered` (optional) gets width*height bytes, 1 where a patch covers.
+  // `shift`: mean-shifted patches (blend_patches_cpu's `shift`).
   Rgba8Image blend(const Rgba8Image& input, const std::vector<NnfEntry>& nnf,
-                   std::vector<uint8_t>* covered = nullptr, double* gpu_ms = nullptr);
+                   std::vector<uint8_t>* covered = nullptr, double* gpu_ms = nullptr, bool shift = false);
 
   // The same search and blend for a frame kept on the device (no host round
   // trip; pipeline/frame_chain.h): recorded into `rec`, nothing submitted.
@@ -84,7 +85,7 @@ class VkPatchSearch {
   // Both keep their scratch buffers until the next record_* call: submit
   // `rec` before recording the next frame.
   void record_blend(vk::Recorder& rec, const vk::Buffer& frame, const std::vector<PatchPos>& queries,
-                    const vk::Buffer& nnf, const vk::Buffer& out);
+                    const vk::Buffer& nnf, const vk::Buffer& out, bool shift = false);
   // After a pruned record_search of `n_queries`: their counts (per query,
   // dense 0/1 and exact costs started) into `flags` when `rec` is submitted
   // (one read-back). false (and `flags` empty) when that search did not prune.

@@ -62,6 +62,11 @@ PoissonSolution poisson_frame_solution(const Rgba8Image& frame);
 // Rounds each value to nearest (halves away from zero), clamps to 0..255;
 // alpha is taken from `frame`. Outside Omega this is the frame, bit for bit.
 Rgba8Image poisson_to_image(const PoissonSolution& sol, const Rgba8Image& frame);
+// The same with the correction on luminance only (DetailOptions::
+// luma_poisson): in Omega, round(clamp(g_c + hY, 0, 255)) with hY = 0.299 h_r
+// + 0.587 h_g + 0.114 h_b, h = sol - guide; the frame elsewhere.
+Rgba8Image poisson_luma_to_image(const PoissonSolution& sol, const Rgba8Image& frame, const Rgba8Image& guide,
+                                 const std::vector<uint8_t>& omega);
 
 // Where the Jacobi iteration starts, inside Omega (outside it f = f* always).
 enum class JacobiStart {

@@ -134,6 +134,23 @@ Rgba8Image poisson_to_image(const PoissonSolution& sol, const Rgba8Image& frame)
   return out;
 }
 
+Rgba8Image poisson_luma_to_image(const PoissonSolution& sol, const Rgba8Image& frame, const Rgba8Image& guide,
+                                 const std::vector<uint8_t>& omega) {
+  Rgba8Image out = poisson_to_image(sol, frame);
+  const size_t n = size_t(frame.width) * size_t(frame.height);
+  if (guide.px.size() != n * 4 || omega.size() != n)
+    throw std::invalid_argument("poisson_luma_to_image: guide, omega and frame sizes differ");
+  for (size_t p = 0; p < n; ++p) {
+    if (!omega[p]) continue;
+    double hy = 0;
+    const double w[3] = {0.299, 0.587, 0.114};
+    for (int c = 0; c < 3; ++c) hy += w[c] * (sol.rgb[p * 3 + c] - double(guide.px[p * 4 + c]));
+    for (int c = 0; c < 3; ++c)
+      out.px[p * 4 + c] = uint8_t(std::lround(std::clamp(double(guide.px[p * 4 + c]) + hy, 0.0, 255.0)));
+  }
+  return out;
+}
+
 PoissonSolution poisson_solve_jacobi_cpu(const Rgba8Image& frame, const Rgba8Image& guide,
                                          const std::vector<uint8_t>& omega, int max_iters, double tol,
                                          int* iters_done, JacobiStart start) {

@@ -806,6 +806,7 @@ void VkPoisson::Impl::run_device(vk::Recorder& r, const vk::Buffer& frame, const
   InitPC pc{};
   pc.w = w;
   pc.h_img = hh;
+  pc.luma = opt.luma ? 1 : 0;
   const auto S = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
   auto compose = [&] {
     r.timestamp("poisson");
@@ -915,8 +916,11 @@ Rgba8Image VkPoisson::solve(const Rgba8Image& frame, const Rgba8Image& guide, co
         const size_t p = size_t(y) * W0 + x;
         if (h[p * 4 + 3] == 0.0f) continue;
         const size_t P = size_t(y + by) * frame.width + size_t(x + bx);
+        // opt.luma: the shader's float dot (poisson_compose.comp), written out.
+        const float hy = h[p * 4] * 0.299f + h[p * 4 + 1] * 0.587f + h[p * 4 + 2] * 0.114f;
         for (int c = 0; c < 3; ++c) {
-          const double v = std::clamp(double(guide.px[P * 4 + c]) + double(h[p * 4 + c]), 0.0, 255.0);
+          const double hc = opt.luma ? double(hy) : double(h[p * 4 + c]);
+          const double v = std::clamp(double(guide.px[P * 4 + c]) + hc, 0.0, 255.0);
           out.px[P * 4 + c] = uint8_t(std::lround(v));
         }
       }

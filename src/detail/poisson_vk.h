@@ -92,6 +92,9 @@ struct VkPoissonOptions {
   int first_batch = 3;   // V-cycles recorded into the first submit (>= 1); kEstimate checks from cycle 3
   int coarse_pre = 1, coarse_post = 1;  // 4-colour Gauss-Seidel sweeps on coarse levels (0..4)
   bool profile = false;  // a timestamp before every dispatch: per-kernel GPU times in the stats
+  // The correction on luminance only (DetailOptions::luma_poisson): the
+  // solve is the same, the composed image takes hY in every channel.
+  bool luma = false;
 };
 
 struct VkPoissonStats {

@@ -69,6 +69,8 @@ void run_detail(const DetailJob& a, const Say& say) {
 
   DetailOptions opt;
   opt.seamless = a.seamless;
+  opt.luma_poisson = a.luma_poisson;
+  opt.shift_patches = a.shift_patches;
   for (size_t i = 0; i < frames.size(); ++i) {
     const fs::path& f = frames[i];
     const Rgba8Image frame = read_image(f);

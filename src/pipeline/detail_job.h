@@ -18,6 +18,8 @@ struct DetailJob {
   std::filesystem::path nnf;           // optional: method.md's CSV (a directory of CSVs for a sequence)
   std::filesystem::path before_after;  // optional, single image: input | output side by side
   bool seamless = true;
+  bool luma_poisson = false;  // DetailOptions::luma_poisson
+  bool shift_patches = false;  // DetailOptions::shift_patches
   bool cpu = false;  // the CPU references instead of Vulkan
   SearchMode search = SearchMode::Auto;  // the exact search (detail/search_policy.h)
   std::string device;

@@ -163,11 +163,13 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
     if (m.search.bound_bytes() > 0) m.search.set_exhaustive(!m.policy.prune_next());
     m.search.record_search(r, m.crop, queries, m.nnf);
     m.search.record_read_counts(r, counts, queries.size());
-    m.search.record_blend(r, m.crop, queries, m.nnf, m.blended);
+    m.search.record_blend(r, m.crop, queries, m.nnf, m.blended, opt.shift_patches);
     const vk::Buffer* detailed = &m.blended;
     if (opt.seamless) {
       VkPoissonStats ps;
-      m.poisson.solve_device(r, m.crop, m.blended, m.W, m.H, omega, m.detailed, VkPoissonOptions{}, &ps);
+      VkPoissonOptions po;
+      po.luma = opt.luma_poisson;
+      m.poisson.solve_device(r, m.crop, m.blended, m.W, m.H, omega, m.detailed, po, &ps);
       detailed = &m.detailed;
       res.detail.poisson_iterations = ps.cycles;
       res.detail.poisson_error_estimate = ps.error_estimate;

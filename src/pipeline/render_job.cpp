@@ -25,6 +25,7 @@
 #include "phonetics/syllables.h"
 #include "phonetics/textgrid.h"
 #include "pipeline/device.h"
+#include "pipeline/fidelity.h"
 #include "pipeline/flicker.h"
 #include "pipeline/frame_chain.h"
 #include "pipeline/host_chain.h"
@@ -42,6 +43,7 @@ using json = nlohmann::ordered_json;
 namespace {
 
 constexpr const char* kVersion = "innermouth 0.1.0";
+constexpr int64_t kFidelityMinTeeth = 50;  // tooth pixels for a frame to count in render.json's fidelity
 
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
@@ -163,6 +165,8 @@ RunKey run_key(const RenderJob& job, const InputFiles& f, const vk::Context& ctx
   opt["view"] = job.view.orbit ? json{job.view.yaw_deg, job.view.pitch_deg} : json("gltf");
   opt["detail"] = job.detail;
   opt["seamless"] = job.seamless;
+  opt["poisson_colour"] = job.luma_poisson ? "luma" : "rgb";
+  opt["patch_colour"] = job.shift_patches ? "shifted" : "database";
   opt["format"] = job.format == FrameFormat::Exr ? "exr" : "png";
   opt["backend"] = job.cpu ? "cpu" : "vulkan";
   opt["device"] = ctx.device_name();
@@ -277,6 +281,35 @@ void write_render_json(const fs::path& out, const RunKey& key, const RenderJob& 
     frames.push_back(e);
   }
   j["frames"] = frames;
+  // Fidelity to the speaker's teeth (pipeline/fidelity.h): medians over the
+  // frames that show at least kFidelityMinTeeth tooth pixels.
+  {
+    std::vector<double> de, dl, da, dep, seam;
+    for (const json& e : frames) {
+      const json& st = e["stats"];
+      if (st.contains("seam_ratio") && st["seam_raster"].get<double>() > 0) seam.push_back(st["seam_ratio"].get<double>());
+      if (!st.contains("teeth_de_raster") || st["teeth_pixels"].get<int64_t>() < kFidelityMinTeeth) continue;
+      de.push_back(st["teeth_de_raster"].get<double>());
+      dl.push_back(st["teeth_dl_raster"].get<double>());
+      da.push_back(st["teeth_da_raster"].get<double>());
+      if (st["teeth_de_photo"].get<double>() >= 0) dep.push_back(st["teeth_de_photo"].get<double>());
+    }
+    auto median = [](std::vector<double> v) -> json {
+      if (v.empty()) return nullptr;
+      std::sort(v.begin(), v.end());
+      return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+    };
+    j["fidelity"] = {{"frames_with_teeth", de.size()},
+                     {"min_teeth_pixels", kFidelityMinTeeth},
+                     {"median_de76_raster", median(de)},
+                     {"median_dl_raster", median(dl)},
+                     {"median_da_raster", median(da)},
+                     {"median_de76_photo", median(dep)},
+                     {"median_seam_ratio", median(seam)},
+                     {"definition", "over the tooth pixels (raster ids 2-3 in the mask): mean CIE Lab of the output "
+                                    "against the raster's and the teeth photo's (Delta E76, L* and a* shifts); seam: "
+                                    "mean luminance gradient over the mask's boundary band, output over raster"}};
+  }
   // Temporal coherence over the frame pairs the sidecars hold (both frames
   // rendered in one run): pipeline/flicker.h.
   const FlickerScore fs = flicker_score(flicker);
@@ -293,7 +326,8 @@ void write_render_json(const fs::path& out, const RunKey& key, const RenderJob& 
 // Detailization of one rendered frame into `fin`: on the device (`chain`),
 // stage by stage on the CPU (`host`), or neither (--no-detail, or a shut
 // mouth): the raster's frame and mask.
-void detail_frame(preview::SceneFrame& sf, FrameChain* chain, HostChain* host, bool seamless, Finished& fin) {
+void detail_frame(preview::SceneFrame& sf, FrameChain* chain, HostChain* host, const DetailOptions& opt,
+                  Finished& fin) {
   json& st = fin.stats;
   if ((!chain && !host) || sf.mask_pixels == 0) {
     fin.colour = std::move(sf.raster.colour);
@@ -301,8 +335,6 @@ void detail_frame(preview::SceneFrame& sf, FrameChain* chain, HostChain* host, b
     fin.alpha = sf.mask;
     return;
   }
-  DetailOptions opt;
-  opt.seamless = seamless;
   const auto t = Clock::now();
   DetailStats ds;
   if (chain) {
@@ -374,6 +406,7 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
   InputFiles files = job.inputs;
   files.syllables = syllable_file(job);
   const std::unique_ptr<SceneInputs> in = load_scene_inputs(files);
+  const LabMean photo_lab = teeth_photo_lab(in->extraction);
   const std::vector<int> frames = parse_frame_range(job.frames, in->anim.frames());
 
   vk::Context ctx(context_options(job.device));
@@ -475,6 +508,10 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
   const int fault_at = fault_env && *fault_env ? std::atoi(fault_env) : -1;
   RenderSummary sum;
   sum.total = int(frames.size());
+  DetailOptions dopt;
+  dopt.seamless = job.seamless;
+  dopt.luma_poisson = job.luma_poisson;
+  dopt.shift_patches = job.shift_patches;
   sum.device = ctx.device_name();
   const auto tl = Clock::now();
   struct {
@@ -502,7 +539,7 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
         st["raster_ms"] = ms_since(t);
         st["raster_gpu_ms"] = sf.raster.gpu_ms;
         st["mask_pixels"] = sf.mask_pixels;
-        detail_frame(sf, chain.get(), host.get(), job.seamless, *fin);
+        detail_frame(sf, chain.get(), host.get(), dopt, *fin);
         // Flicker against the frame before, when this run rendered it
         // (pipeline/flicker.h); a frame after a skipped one has none. No
         // copies: detail_frame leaves the raster in `sf` unless the output
@@ -517,6 +554,24 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
             st["flicker_raster"] = fp.raster;
             st["flicker_pixels"] = fp.pixels;
           }
+        }
+        // Fidelity to the speaker's teeth (pipeline/fidelity.h), when the
+        // frame shows teeth and the output is not the raster itself.
+        if (!raster_is_output) {
+          const Fidelity fd = fidelity(raster_now, fin->colour, sf.raster.ids, sf.mask, photo_lab);
+          st["teeth_pixels"] = fd.output.pixels;
+          if (fd.output.pixels > 0) {
+            st["teeth_lab"] = {fd.output.L, fd.output.a, fd.output.b};
+            st["teeth_lab_raster"] = {fd.raster.L, fd.raster.a, fd.raster.b};
+            st["teeth_de_raster"] = fd.de_raster;
+            st["teeth_dl_raster"] = fd.dl_raster;
+            st["teeth_da_raster"] = fd.da_raster;
+            st["teeth_de_photo"] = fd.de_photo;
+            st["teeth_da_photo"] = fd.da_photo;
+          }
+          st["seam_output"] = fd.seam_output.gradient;
+          st["seam_raster"] = fd.seam_raster.gradient;
+          st["seam_ratio"] = fd.seam_ratio;
         }
         prev.frame = f;
         prev.raster_is_output = raster_is_output;

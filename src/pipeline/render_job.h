@@ -48,6 +48,8 @@ struct RenderJob {
   int width = 1280, height = 720;
   bool detail = true;    // false: the raster's frames (no Detailization, no paste)
   bool seamless = true;  // the Poisson transition after the blend
+  bool luma_poisson = false;  // its correction on luminance only (DetailOptions::luma_poisson)
+  bool shift_patches = false;  // mean-shifted patches (DetailOptions::shift_patches)
   FrameFormat format = FrameFormat::Png;
   std::filesystem::path video;  // empty: no video
   bool cpu = false;  // the CPU references for crop, search, blend, Poisson and paste (the raster stays on Vulkan)

@@ -194,6 +194,8 @@ RestoredFrame Restorer::restore(const Rgba8Image& frame, const std::vector<glm::
     const composite::MouthAlign a = filmed_align(lm, I.manifest);
     DetailOptions dopt;
     dopt.seamless = opt.seamless;
+    dopt.luma_poisson = opt.luma_poisson;
+    dopt.shift_patches = opt.shift_patches;
     t = Clock::now();
     DetailStats ds;
     if (I.chain) {
@@ -439,6 +441,8 @@ RestoreSummary run_restore(const RestoreJob& job, const Say& say) {
                  {"mouth_db", job.mouth_db.string()},
                  {"wall", input_entry(job.wall)}};
   j["options"] = {{"detail", job.options.detail}, {"seamless", job.options.seamless},
+                  {"poisson_colour", job.options.luma_poisson ? "luma" : "rgb"},
+                  {"patch_colour", job.options.shift_patches ? "shifted" : "database"},
                   {"backend", job.cpu ? "cpu" : "vulkan"}, {"search", search_mode_name(job.search)},
                   {"frames", job.frames.empty() ? "all" : job.frames}, {"video", job.video.string()},
                   {"min_mouth_pixels", job.options.min_mouth_pixels}};

@@ -78,6 +78,8 @@ std::vector<uint8_t> inner_lip_mask(const std::vector<glm::vec2>& lm, int width,
 struct RestoreOptions {
   bool detail = true;
   bool seamless = true;
+  bool luma_poisson = false;  // DetailOptions::luma_poisson
+  bool shift_patches = false;  // DetailOptions::shift_patches
   int min_mouth_pixels = 30;  // a shut mouth: passed through
 };
 

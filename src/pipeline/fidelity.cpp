@@ -1,0 +1,119 @@
+// Fidelity of the synthesis to the speaker's teeth (see fidelity.h).
+#include "pipeline/fidelity.h"
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+
+namespace im::pipeline {
+
+LabMean mean_lab(const Rgba8Image& img, const std::vector<uint8_t>* select) {
+  const size_t n = size_t(img.width) * img.height;
+  if (select && select->size() != n) throw InputError("fidelity: the selection is not the image's size");
+  std::vector<uint8_t> rgb;
+  for (size_t i = 0; i < n; ++i) {
+    const uint8_t* p = &img.px[i * 4];
+    if (select ? (*select)[i] > 127 : p[3] >= 128) rgb.insert(rgb.end(), p, p + 3);
+  }
+  LabMean m;
+  m.pixels = int64_t(rgb.size() / 3);
+  if (m.pixels == 0) return m;
+  cv::Mat src(int(m.pixels), 1, CV_8UC3, rgb.data()), lab;
+  cv::cvtColor(src, lab, cv::COLOR_RGB2Lab);
+  double L = 0, a = 0, b = 0;
+  for (int i = 0; i < lab.rows; ++i) {
+    const cv::Vec3b v = lab.at<cv::Vec3b>(i, 0);
+    L += v[0] * (100.0 / 255.0);
+    a += double(v[1]) - 128.0;
+    b += double(v[2]) - 128.0;
+  }
+  m.L = L / double(m.pixels);
+  m.a = a / double(m.pixels);
+  m.b = b / double(m.pixels);
+  return m;
+}
+
+double delta_e76(const LabMean& x, const LabMean& y) {
+  return std::sqrt((x.L - y.L) * (x.L - y.L) + (x.a - y.a) * (x.a - y.a) + (x.b - y.b) * (x.b - y.b));
+}
+
+Seam seam_gradient(const Rgba8Image& img, const std::vector<uint8_t>& mask) {
+  const int W = img.width, H = img.height;
+  if (mask.size() != size_t(W) * H) throw InputError("fidelity: the mask is not the image's size");
+  auto in = [&](int x, int y) { return mask[size_t(y) * W + x] > 127; };
+  std::vector<uint8_t> edge(size_t(W) * H, 0), band(size_t(W) * H, 0);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const bool c = in(x, y);
+      if ((x > 0 && in(x - 1, y) != c) || (x + 1 < W && in(x + 1, y) != c) || (y > 0 && in(x, y - 1) != c) ||
+          (y + 1 < H && in(x, y + 1) != c))
+        edge[size_t(y) * W + x] = 1;
+    }
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      if (!edge[size_t(y) * W + x]) continue;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int u = x + dx, v = y + dy;
+          if (u >= 0 && v >= 0 && u < W && v < H) band[size_t(v) * W + u] = 1;
+        }
+    }
+  auto Y = [&](int x, int y) {
+    const uint8_t* p = img.at(x, y);
+    return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+  };
+  Seam s;
+  double sum = 0;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      if (!band[size_t(y) * W + x]) continue;
+      ++s.pixels;
+      if (x == 0 || y == 0 || x + 1 == W || y + 1 == H) continue;
+      const double gx = 0.5 * (Y(x + 1, y) - Y(x - 1, y)), gy = 0.5 * (Y(x, y + 1) - Y(x, y - 1));
+      sum += std::sqrt(gx * gx + gy * gy);
+    }
+  s.gradient = s.pixels ? sum / double(s.pixels) : 0.0;
+  return s;
+}
+
+Fidelity fidelity(const Rgba8Image& raster, const Rgba8Image& output, const std::vector<uint32_t>& ids,
+                  const std::vector<uint8_t>& mask, const LabMean& photo) {
+  const size_t n = size_t(raster.width) * raster.height;
+  if (output.width != raster.width || output.height != raster.height || ids.size() != n || mask.size() != n)
+    throw InputError("fidelity: the raster, the output, the ids and the mask differ in size");
+  std::vector<uint8_t> teeth(n, 0);
+  for (size_t i = 0; i < n; ++i) teeth[i] = (ids[i] == 2 || ids[i] == 3) && mask[i] > 127 ? 255 : 0;
+  Fidelity f;
+  f.output = mean_lab(output, &teeth);
+  f.raster = mean_lab(raster, &teeth);
+  f.de_raster = delta_e76(f.output, f.raster);
+  f.dl_raster = f.output.L - f.raster.L;
+  f.da_raster = f.output.a - f.raster.a;
+  f.db_raster = f.output.b - f.raster.b;
+  if (photo.pixels > 0) {
+    f.de_photo = delta_e76(f.output, photo);
+    f.da_photo = f.output.a - photo.a;
+  }
+  f.seam_output = seam_gradient(output, mask);
+  f.seam_raster = seam_gradient(raster, mask);
+  f.seam_ratio = f.seam_raster.gradient > 0 ? f.seam_output.gradient / f.seam_raster.gradient : 0.0;
+  return f;
+}
+
+LabMean teeth_photo_lab(const teeth::TeethExtraction& ex) {
+  LabMean sum;
+  for (const teeth::TeethRow* r : {&ex.upper, &ex.lower}) {
+    if (!r->found) continue;
+    const LabMean m = mean_lab(r->texture, nullptr);
+    const double n0 = double(sum.pixels), n1 = double(m.pixels);
+    if (n1 == 0) continue;
+    sum.L = (sum.L * n0 + m.L * n1) / (n0 + n1);
+    sum.a = (sum.a * n0 + m.a * n1) / (n0 + n1);
+    sum.b = (sum.b * n0 + m.b * n1) / (n0 + n1);
+    sum.pixels += m.pixels;
+  }
+  return sum;
+}
+
+}  // namespace im::pipeline

@@ -1,0 +1,62 @@
+// Fidelity of the synthesis to the speaker's teeth (issue 14 point 1):
+// per frame, over the tooth pixels (raster object ids 2 and 3, the upper and
+// lower rows, inside the inner-mouth mask), the mean CIE L*a*b* of the output
+// against that of the raster (the speaker's teeth photo as the raster pass
+// drew it) and of the teeth photo itself; and a seam score: the mean
+// gradient magnitude of luminance over the mask's boundary band in the
+// output, over the same in the raster.
+//
+// Conventions:
+// - Lab: OpenCV's 8-bit sRGB conversion (D65), rescaled to L* in [0, 100] and
+//   a*, b* centred on 0; a set's colour is the mean of its pixels' Lab.
+// - Delta E: CIE 1976, the Euclidean distance of two mean Labs.
+// - The frame's pixels, full size (the user's view; the issue's figures were
+//   taken in the database frame, which only resamples them).
+// - Boundary band: the pixels with a 4-neighbour on the other side of the
+//   mask (> 127), dilated by one pixel (3x3): about 4 px wide. Gradient: the
+//   central differences of Rec. 601 luminance, magnitude sqrt(gx^2 + gy^2),
+//   0 on the frame's border.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/image.h"
+#include "teeth/teeth.h"
+
+namespace im::pipeline {
+
+struct LabMean {
+  double L = 0, a = 0, b = 0;
+  int64_t pixels = 0;
+};
+// The mean Lab of `img` where `select` > 127 (width * height bytes), or of
+// every pixel whose alpha >= 128 when `select` is null.
+LabMean mean_lab(const Rgba8Image& img, const std::vector<uint8_t>* select);
+double delta_e76(const LabMean& x, const LabMean& y);
+
+// The mean luminance gradient magnitude over the mask's boundary band, and
+// the band's size.
+struct Seam {
+  double gradient = 0;
+  int64_t pixels = 0;
+};
+Seam seam_gradient(const Rgba8Image& img, const std::vector<uint8_t>& mask);
+
+struct Fidelity {
+  LabMean output, raster;     // over the tooth pixels
+  double de_raster = 0;       // Delta E76, output against raster
+  double dl_raster = 0, da_raster = 0, db_raster = 0;  // output minus raster
+  double de_photo = -1, da_photo = 0;  // against the teeth photo (when given: photo.pixels > 0)
+  Seam seam_output, seam_raster;
+  double seam_ratio = 0;      // seam_output / seam_raster (0 when the raster's is 0)
+};
+// `ids`: the raster's object ids (preview/scene.h: 2, 3 the teeth rows);
+// `mask`: the inner-mouth mask; `photo`: the teeth photo's mean Lab.
+Fidelity fidelity(const Rgba8Image& raster, const Rgba8Image& output, const std::vector<uint32_t>& ids,
+                  const std::vector<uint8_t>& mask, const LabMean& photo);
+
+// The teeth photo's mean Lab over its extracted tooth pixels (both rows'
+// textures, alpha >= 128).
+LabMean teeth_photo_lab(const teeth::TeethExtraction& ex);
+
+}  // namespace im::pipeline
