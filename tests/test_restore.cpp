@@ -16,7 +16,11 @@
 #include "core/image.h"
 #include "example/dlib_example.h"
 #include "model/face_pose.h"
+#include "formats/teeth.h"
 #include "pipeline/eval_job.h"
+#include "pipeline/restore_job.h"
+#include "teeth/teeth.h"
+#include "tonguedb/tongue_db.h"
 #include "test_support.h"
 #include "video/decoder.h"
 #include "video/encoder.h"
@@ -308,6 +312,41 @@ TEST_F(RestoreCli, AVideoKeepsItsRateAndSpeechAndGetsAFlickerScore) {
   int n = 0;
   while (v.next(f)) ++n;
   EXPECT_EQ(n, 6);
+}
+
+// A Restorer caches each teeth photo's drawing: a later photo loaded where
+// a freed one lay (the same address) must not be drawn with the old one's
+// cache (eval loads two photos per person; this gave every person after the
+// first someone else's teeth).
+TEST(RestoreLib, ATeethPhotoLoadedAfterAnotherIsDrawnAsItself) {
+  if (!fs::is_directory(kJohns)) GTEST_SKIP() << kJohns << " missing (Debian package libdlib19.1)";
+  im::test::TempDir dir("restore-lib");
+  const fs::path ds = im::test::render_dataset();
+  const im::TongueDb tdb = im::load_tongue_db_any(ds / "tongue-db");
+  const Rgba8Image wall = im::load_wall(ds / "wall.png");
+  for (const auto& [name, file] : {std::pair{"a.png", "John_Salley/000179_02159509.jpg"},
+                                   std::pair{"b.png", "John_Savage/000264_01099001.jpg"},
+                                   std::pair{"t.png", "John_Salley/000183_02159543.jpg"}})
+    im::write_image_atomic(dir.path() / name, upscaled(kJohns / file, 3));
+  const Rgba8Image target = im::read_image(dir.path() / "t.png");
+  const auto lm = im::teeth::find_face_landmarks(target, dir.path() / "t.png", im::teeth::ExtractOptions{}.predictor);
+  ASSERT_TRUE(lm);
+  im::pipeline::RestoreOptions ro;
+  ro.detail = false;
+  const auto errors_before = im::test::ctx().validation_errors();
+  im::pipeline::Restorer first(im::test::ctx(), tdb, wall, {}, false, im::SearchMode::Auto, false);
+  Rgba8Image with_a;
+  {
+    const auto a = im::pipeline::load_restore_teeth(dir.path() / "a.png", {});
+    with_a = first.restore(target, *lm, *a, {}, ro).out;
+  }
+  const auto b = im::pipeline::load_restore_teeth(dir.path() / "b.png", {});
+  const Rgba8Image b_after_a = first.restore(target, *lm, *b, {}, ro).out;
+  im::pipeline::Restorer fresh(im::test::ctx(), tdb, wall, {}, false, im::SearchMode::Auto, false);
+  const Rgba8Image b_alone = fresh.restore(target, *lm, *b, {}, ro).out;
+  EXPECT_TRUE(b_after_a.px == b_alone.px);
+  EXPECT_FALSE(b_alone.px == with_a.px);  // the two photos' teeth differ
+  EXPECT_EQ(im::test::ctx().validation_errors(), errors_before);
 }
 
 TEST(EvalCli, RunsOnASmallPartOfTheRealProtocol) {

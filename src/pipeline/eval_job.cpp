@@ -392,7 +392,7 @@ EvalSummary run_eval(const EvalJob& job, const Say& say) {
       }
       int mp = 0;
       const std::vector<uint8_t> mask = inner_lip_mask(*lm, real.width, real.height, &mp);
-      RestoreOptions ro;
+      RestoreOptions ro = job.restore;
       if (mp < ro.min_mouth_pixels) {
         skipped.push_back({{"target", label}, {"image", tg.image.string()},
                            {"reason", "mouth shut (" + std::to_string(mp) + " px inside the inner lips)"}});
@@ -483,6 +483,9 @@ EvalSummary run_eval(const EvalJob& job, const Say& say) {
   j["psnr_definition"] = "eq. (4) over the inner-lip polygon (landmarks 60-67): 10 log10(sum 255^2 / sum (y - s)^2), "
                          "y and s the Rec. 601 luminance 0.299 R + 0.587 G + 0.114 B of 8-bit sRGB, not rounded";
   j["backend"] = job.cpu ? "cpu" : "vulkan";
+  j["options"] = {{"seamless", job.restore.seamless},
+                  {"patch_colour", job.restore.shift_patches ? "shifted" : "database"},
+                  {"poisson_colour", job.restore.luma_poisson ? "luma" : "rgb"}};
   j["device"] = ctx.device_name();
   j["validation"] = {{"enabled", ctx.validation_enabled()}, {"errors", ctx.validation_errors()}};
   j["approaches"] = means;

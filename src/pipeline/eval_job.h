@@ -42,6 +42,7 @@
 #include "core/image.h"
 #include "detail/search_policy.h"
 #include "pipeline/progress.h"
+#include "pipeline/restore_job.h"
 
 namespace im::pipeline {
 
@@ -52,6 +53,9 @@ struct EvalJob {
   SearchMode search = SearchMode::Auto;
   std::string device;
   int max_targets = 0;  // per person, 0: all (a quick look)
+  // Detailization's variants for approaches (1)-(3) (docs/detail.md); (4)
+  // has none. Default: the paper's.
+  RestoreOptions restore;
   bool force = false;
 };
 

@@ -2,6 +2,7 @@
 #include "pipeline/restore_job.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -65,7 +66,9 @@ std::vector<glm::vec2> to_points(const std::vector<std::array<float, 2>>& p) {
 }  // namespace
 
 std::unique_ptr<RestoreTeeth> load_restore_teeth(const fs::path& photo, const fs::path& landmarks) {
+  static std::atomic<uint64_t> next_id{1};
   auto t = std::make_unique<RestoreTeeth>();
+  t->id = next_id++;
   t->photo = photo;
   const TeethInput in = load_teeth(photo, landmarks);
   t->extraction = teeth::extract_teeth(in);
@@ -104,7 +107,13 @@ struct Restorer::Impl {
   std::unique_ptr<FrameChain> chain;
   std::unique_ptr<HostChain> host;
   std::map<std::pair<int, int>, std::unique_ptr<raster::Renderer>> renderers;
-  std::map<std::tuple<int, int, const RestoreTeeth*>, std::unique_ptr<preview::MouthObjects>> objects;
+  // Per frame size and teeth id; each keeps its own copy of the teeth model
+  // (MouthObjects holds a reference), so a caller's RestoreTeeth may go.
+  struct Objects {
+    std::unique_ptr<model::TeethModel> teeth;
+    std::unique_ptr<preview::MouthObjects> draw;
+  };
+  std::map<std::tuple<int, int, uint64_t>, Objects> objects;
 
   Impl(vk::Context& c, const TongueDb& t, const Rgba8Image& w, fs::path m, bool cp, SearchMode s)
       : ctx(c), tongue_db(t), wall(w), mouth_db_path(std::move(m)), cpu(cp), search(s) {}
@@ -166,11 +175,14 @@ RestoredFrame Restorer::restore(const Rgba8Image& frame, const std::vector<glm::
   t = Clock::now();
   auto& rend = I.renderers[{W, H}];
   if (!rend) rend = std::make_unique<raster::Renderer>(I.ctx, W, H);
-  auto& objs = I.objects[{W, H, &teeth}];
-  if (!objs) objs = std::make_unique<preview::MouthObjects>(*rend, teeth.model, I.tongue_db, I.wall, 0.55f);
+  Impl::Objects& objs = I.objects[{W, H, teeth.id}];
+  if (!objs.draw) {
+    objs.teeth = std::make_unique<model::TeethModel>(teeth.model);
+    objs.draw = std::make_unique<preview::MouthObjects>(*rend, *objs.teeth, I.tongue_db, I.wall, 0.55f);
+  }
   const float z = float(std::max(1.0, r.pose.t.z));
   const glm::mat4 clip = model::clip_from_camera(r.pose.cam, 0.1f * z, 10.0f * z);
-  objs->draw(*rend, clip, tp.upper, tp.lower, tongue);
+  objs.draw->draw(*rend, clip, tp.upper, tp.lower, tongue);
   raster::Frame rf = rend->render(glm::vec4(0, 0, 0, 1));
   r.stats["raster_ms"] = ms_since(t);
   r.stats["raster_gpu_ms"] = rf.gpu_ms;

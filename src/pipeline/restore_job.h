@@ -58,6 +58,7 @@ namespace im::pipeline {
 
 // A teeth photo made ready for restore: extracted, modelled and placed.
 struct RestoreTeeth {
+  uint64_t id = 0;  // unique in the process: what Restorer caches the drawing under (never the address)
   std::filesystem::path photo;
   teeth::TeethExtraction extraction;
   model::TeethModel model;
@@ -108,7 +109,8 @@ class Restorer {
   Restorer& operator=(const Restorer&) = delete;
 
   // `lm`: the frame's 68 landmarks (pixel centres at +0.5). `guess`: the
-  // previous frame's pose (video) or null.
+  // previous frame's pose (video) or null. The teeth's textures stay in the
+  // renderer under teeth.id; `teeth` must live through the call only.
   RestoredFrame restore(const Rgba8Image& frame, const std::vector<glm::vec2>& lm, const RestoreTeeth& teeth,
                         const TongueFrame& tongue, const RestoreOptions& opt, const model::FacePose* guess = nullptr);
 
