@@ -126,6 +126,41 @@ void bench_frame_chain(const Options& opt, nlohmann::json& results, int width, i
                        {"chain_submits_median", median(c_submits)},
                        {"chain_downloads_median", median(c_downloads)},
                        {"frames_differing", mismatched}});
+
+    // Detailization's colour variants (docs/detail.md, issue 14) against the
+    // paper's on the same frames, interleaved frame by frame so that the
+    // machine's drift falls on all alike: FrameChain::run wall medians.
+    struct Variant {
+      const char* name;
+      DetailOptions o;
+    };
+    std::vector<Variant> vars(4);
+    vars[0].name = "paper (default)";
+    vars[1].name = "shifted patches + luma Poisson";
+    vars[1].o.shift_patches = vars[1].o.luma_poisson = true;
+    vars[2].name = "shifted patches, no Poisson";
+    vars[2].o.shift_patches = true;
+    vars[2].o.seamless = false;
+    vars[3].name = "no Poisson";
+    vars[3].o.seamless = false;
+    std::vector<std::vector<double>> vw(vars.size());
+    for (const Variant& v : vars) chain.run(frames[0].raster.colour, frames[0].mask, frames[0].align, v.o);
+    for (int rep = 0; rep < opt.reps; ++rep)
+      for (const preview::SceneFrame& sf : frames)
+        for (size_t k = 0; k < vars.size(); ++k) {
+          const auto t = Clock::now();
+          chain.run(sf.raster.colour, sf.mask, sf.align, vars[k].o);
+          vw[k].push_back(ms_since(t));
+        }
+    for (size_t k = 0; k < vars.size(); ++k) {
+      std::printf("  variant %-32s %.1f ms wall (median), %.2fx the paper's\n", vars[k].name, median(vw[k]),
+                  median(vw[k]) / median(vw[0]));
+      results.push_back({{"bench", "frame-chain-variant"},
+                         {"database", d.name},
+                         {"variant", vars[k].name},
+                         {"chain_wall_ms_median", median(vw[k])},
+                         {"ratio_to_paper", median(vw[k]) / median(vw[0])}});
+    }
   }
 }
 

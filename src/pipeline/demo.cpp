@@ -40,14 +40,30 @@ std::vector<int> widest_frames(const std::filesystem::path& dataset, int n) {
   return pick;
 }
 
-// Rows = frames, columns = the renders in `dirs`: each cell the region
-// around the mouth (the bounding box of the last render's masks, padded),
-// magnified 2x, under a title row.
-Rgba8Image compare_sheet(const std::vector<std::filesystem::path>& dirs, const std::vector<int>& frames,
+// One row of the comparison: a label and the renders of its three columns.
+struct CompareRow {
+  std::string label;
+  std::filesystem::path dirs[3];
+};
+
+// The frame's fidelity figures from a render's sidecar (pipeline/fidelity.h).
+std::string measures(const std::filesystem::path& dir, int frame) {
+  const auto r = read_record(dir / "meta" / (frame_stem(frame) + ".json"));
+  if (!r || !r->stats.contains("teeth_de_raster")) return "the raster: the reference";
+  const auto& st = r->stats;
+  return format("teeth dE76 %.1f  dL* %+.1f  da* %+.1f   seam x%.2f", st["teeth_de_raster"].get<double>(),
+                st["teeth_dl_raster"].get<double>(), st["teeth_da_raster"].get<double>(),
+                st["seam_ratio"].get<double>());
+}
+
+// Columns raster | Detailization | full method, a block of rows per variant
+// and frame: each cell the region around the mouth (the bounding box of the
+// full renders' masks, padded) magnified 3x with the measures under it.
+Rgba8Image compare_sheet(const std::vector<CompareRow>& variants, const std::vector<int>& frames,
                          const std::vector<std::string>& titles) {
   int x0 = 1 << 30, y0 = 1 << 30, x1 = -1, y1 = -1, w = 0, h = 0;
   for (int f : frames) {
-    const Rgba8Image m = read_image(dirs.back() / "mask" / (frame_stem(f) + ".png"));
+    const Rgba8Image m = read_image(variants.front().dirs[2] / "mask" / (frame_stem(f) + ".png"));
     w = m.width;
     h = m.height;
     for (int y = 0; y < m.height; ++y)
@@ -55,21 +71,30 @@ Rgba8Image compare_sheet(const std::vector<std::filesystem::path>& dirs, const s
         if (m.at(x, y)[0] > 0) x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
   }
   if (x1 < 0) x0 = 0, y0 = 0, x1 = w - 1, y1 = h - 1;
-  const int pad = 24;
+  const int pad = 16;
   x0 = std::max(0, x0 - pad), y0 = std::max(0, y0 - pad), x1 = std::min(w - 1, x1 + pad), y1 = std::min(h - 1, y1 + pad);
-  const int cw = (x1 - x0 + 1) * 2, ch = (y1 - y0 + 1) * 2, gap = 6, title = 28;
-  cv::Mat sheet(title + int(frames.size()) * (ch + gap), int(dirs.size()) * (cw + gap) - gap, CV_8UC4,
-                cv::Scalar(30, 30, 30, 255));
-  for (size_t c = 0; c < dirs.size(); ++c) {
-    cv::putText(sheet, titles[c], cv::Point(int(c) * (cw + gap) + 6, 20), cv::FONT_HERSHEY_SIMPLEX, 0.55,
+  const int cw = (x1 - x0 + 1) * 3, ch = (y1 - y0 + 1) * 3, gap = 6, title = 28, cap = 24, label = 26;
+  const int block = label + int(frames.size()) * (ch + cap + gap);
+  cv::Mat sheet(title + int(variants.size()) * block, 3 * (cw + gap) - gap, CV_8UC4, cv::Scalar(30, 30, 30, 255));
+  for (int c = 0; c < 3; ++c)
+    cv::putText(sheet, titles[size_t(c)], cv::Point(c * (cw + gap) + 6, 20), cv::FONT_HERSHEY_SIMPLEX, 0.6,
                 cv::Scalar(235, 235, 235, 255), 1, cv::LINE_AA);
-    for (size_t r = 0; r < frames.size(); ++r) {
-      Rgba8Image img = read_image(dirs[c] / "frames" / (frame_stem(frames[r]) + ".png"));
-      cv::Mat src(img.height, img.width, CV_8UC4, img.px.data());
-      cv::Mat cell;
-      cv::resize(src(cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1)), cell, cv::Size(cw, ch), 0, 0, cv::INTER_NEAREST);
-      cell.copyTo(sheet(cv::Rect(int(c) * (cw + gap), title + int(r) * (ch + gap), cw, ch)));
-    }
+  for (size_t v = 0; v < variants.size(); ++v) {
+    const int by = title + int(v) * block;
+    cv::putText(sheet, variants[v].label, cv::Point(6, by + 19), cv::FONT_HERSHEY_SIMPLEX, 0.6,
+                cv::Scalar(120, 220, 255, 255), 1, cv::LINE_AA);
+    for (size_t r = 0; r < frames.size(); ++r)
+      for (int c = 0; c < 3; ++c) {
+        const std::filesystem::path& d = variants[v].dirs[c];
+        Rgba8Image img = read_image(d / "frames" / (frame_stem(frames[r]) + ".png"));
+        cv::Mat src(img.height, img.width, CV_8UC4, img.px.data());
+        cv::Mat cell;
+        cv::resize(src(cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1)), cell, cv::Size(cw, ch), 0, 0, cv::INTER_NEAREST);
+        const int y = by + label + int(r) * (ch + cap + gap);
+        cell.copyTo(sheet(cv::Rect(c * (cw + gap), y, cw, ch)));
+        cv::putText(sheet, format("frame %d: ", frames[r]) + measures(d, frames[r]), cv::Point(c * (cw + gap) + 4, y + ch + 17),
+                    cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(220, 220, 220, 255), 1, cv::LINE_AA);
+      }
   }
   Rgba8Image out(sheet.cols, sheet.rows);
   std::copy(sheet.data, sheet.data + out.px.size(), out.px.begin());
@@ -118,25 +143,37 @@ void run_demo(const DemoJob& job, const Say& say_line) {
   say(format("innermouth: %d frames rendered (%.2f fps on %s) in %s, video %s", rs.rendered, rs.fps, rs.device.c_str(),
              rj.out.c_str(), rj.video.c_str()));
 
-  // Fig. 10 for this speaker: raster | Detailization | + Poisson.
+  // Fig. 10 for this speaker: raster | Detailization | + Poisson, the
+  // paper's behaviour (the default) and the colour-keeping variants
+  // (docs/detail.md: mean-shifted patches, the luminance-only Poisson
+  // correction), with the fidelity measures under each (issue 14).
   const std::vector<int> rows = widest_frames(dopt.out, job.compare_frames);
-  RenderJob raster = rj, noseam = rj;
-  raster.out = dir / "compare" / "raster";
-  raster.detail = false;
-  noseam.out = dir / "compare" / "no-seamless";
-  noseam.seamless = false;
   std::string spec;
   for (int f : rows) spec += (spec.empty() ? "" : ",") + std::to_string(f);
-  raster.frames = noseam.frames = spec;
-  raster.video.clear();
-  noseam.video.clear();
-  run_render(raster);
-  run_render(noseam);
+  auto variant = [&](const char* name, bool detail, bool seamless, bool shift) {
+    RenderJob v = rj;
+    v.out = dir / "compare" / name;
+    v.detail = detail;
+    v.seamless = seamless;
+    v.shift_patches = v.luma_poisson = shift;
+    v.frames = spec;
+    v.video.clear();
+    run_render(v);
+    return v.out;
+  };
+  const auto raster = variant("raster", false, true, false);
+  const auto noseam = variant("no-seamless", true, false, false);
+  const auto kept_noseam = variant("shifted-no-seamless", true, false, true);
+  const auto kept = variant("shifted-luma", true, true, true);
   write_image_atomic(dir / "compare.png",
-                     compare_sheet({raster.out, noseam.out, rj.out}, rows,
+                     compare_sheet({{"the paper's blend and Poisson transition (the default)", {raster, noseam, rj.out}},
+                                    {"mean-shifted patches, luminance-only Poisson (--patch-colour shifted "
+                                     "--poisson-colour luma)",
+                                     {raster, kept_noseam, kept}}},
+                                   rows,
                                    {"raster (the speaker's teeth, lit)", "Detailization, no Poisson", "full method"}));
   say("innermouth: " + (dir / "compare.png").string() + ": frames " + spec +
-      " as the raster, after Detailization, and after the full method");
+      " as the raster, after Detailization, and after the full method, the paper's way and keeping the teeth's colour");
 
   // Detailization of the real example (paper 6).
   DetailJob dj;

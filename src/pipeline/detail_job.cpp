@@ -11,6 +11,7 @@
 #include "detail/grid.h"
 #include "mouthdb/mouth_db.h"
 #include "pipeline/device.h"
+#include "pipeline/fidelity.h"
 #include "vk/context.h"
 
 namespace im::pipeline {
@@ -92,6 +93,14 @@ void run_detail(const DetailJob& a, const Say& say) {
                      "ms) -> %s",
                      i + 1, frames.size(), f.filename().c_str(), st.searched, st.search_ms, st.blend_ms, st.poisson_ms,
                      st.gpu_ms, out_path.c_str()));
+    // Fidelity to the input's own teeth (pipeline/fidelity.h; a real frame
+    // has no object ids: its bright, unsaturated mask pixels count as teeth).
+    const std::vector<uint8_t> teeth = bright_teeth(frame, mask);
+    const Fidelity fd = fidelity_over(frame, out, teeth, mask);
+    if (fd.output.pixels > 0)
+      tell(say, format("[%zu/%zu] %s: teeth (%lld px): dE76 %.1f, dL* %+.1f, da* %+.1f; seam x%.2f", i + 1,
+                       frames.size(), f.filename().c_str(), (long long)fd.output.pixels, fd.de_raster, fd.dl_raster,
+                       fd.da_raster, fd.seam_ratio));
   }
   if (ctx) check_validation(*ctx);
 }

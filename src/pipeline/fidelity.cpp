@@ -1,6 +1,7 @@
 // Fidelity of the synthesis to the speaker's teeth (see fidelity.h).
 #include "pipeline/fidelity.h"
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
@@ -84,6 +85,14 @@ Fidelity fidelity(const Rgba8Image& raster, const Rgba8Image& output, const std:
     throw InputError("fidelity: the raster, the output, the ids and the mask differ in size");
   std::vector<uint8_t> teeth(n, 0);
   for (size_t i = 0; i < n; ++i) teeth[i] = (ids[i] == 2 || ids[i] == 3) && mask[i] > 127 ? 255 : 0;
+  return fidelity_over(raster, output, teeth, mask, photo);
+}
+
+Fidelity fidelity_over(const Rgba8Image& raster, const Rgba8Image& output, const std::vector<uint8_t>& teeth,
+                       const std::vector<uint8_t>& mask, const LabMean& photo) {
+  const size_t n = size_t(raster.width) * raster.height;
+  if (output.width != raster.width || output.height != raster.height || teeth.size() != n || mask.size() != n)
+    throw InputError("fidelity: the raster, the output, the teeth and the mask differ in size");
   Fidelity f;
   f.output = mean_lab(output, &teeth);
   f.raster = mean_lab(raster, &teeth);
@@ -99,6 +108,22 @@ Fidelity fidelity(const Rgba8Image& raster, const Rgba8Image& output, const std:
   f.seam_raster = seam_gradient(raster, mask);
   f.seam_ratio = f.seam_raster.gradient > 0 ? f.seam_output.gradient / f.seam_raster.gradient : 0.0;
   return f;
+}
+
+std::vector<uint8_t> bright_teeth(const Rgba8Image& img, const std::vector<uint8_t>& mask) {
+  const size_t n = size_t(img.width) * img.height;
+  if (mask.size() != n) throw InputError("fidelity: the mask is not the image's size");
+  cv::Mat rgb(img.height, img.width, CV_8UC3), lab;
+  for (size_t i = 0; i < n; ++i) std::copy_n(&img.px[i * 4], 3, rgb.data + i * 3);
+  cv::cvtColor(rgb, lab, cv::COLOR_RGB2Lab);
+  std::vector<uint8_t> out(n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    if (mask[i] <= 127) continue;
+    const uint8_t* v = lab.data + i * 3;
+    const double L = v[0] * (100.0 / 255.0), a = double(v[1]) - 128.0, b = double(v[2]) - 128.0;
+    if (L >= 55 && std::sqrt(a * a + b * b) <= 25) out[i] = 255;
+  }
+  return out;
 }
 
 LabMean teeth_photo_lab(const teeth::TeethExtraction& ex) {

@@ -55,6 +55,15 @@ struct Fidelity {
 Fidelity fidelity(const Rgba8Image& raster, const Rgba8Image& output, const std::vector<uint32_t>& ids,
                   const std::vector<uint8_t>& mask, const LabMean& photo);
 
+// The same over a given selection of tooth pixels (`teeth` > 127).
+Fidelity fidelity_over(const Rgba8Image& raster, const Rgba8Image& output, const std::vector<uint8_t>& teeth,
+                       const std::vector<uint8_t>& mask, const LabMean& photo = {});
+
+// Tooth pixels of a frame without object ids (a real photo): the mask's
+// pixels whose L* >= 55 and chroma sqrt(a*^2 + b*^2) <= 25 (bright and
+// unsaturated: not lips, gums, tongue or the dark cavity).
+std::vector<uint8_t> bright_teeth(const Rgba8Image& img, const std::vector<uint8_t>& mask);
+
 // The teeth photo's mean Lab over its extracted tooth pixels (both rows'
 // textures, alpha >= 128).
 LabMean teeth_photo_lab(const teeth::TeethExtraction& ex);
