@@ -88,10 +88,11 @@ size_t count_diff(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) 
 pipeline::FrameChain::Result expect_same(pipeline::FrameChain& chain, HostChain& host, const Rgba8Image& raster,
                                          const std::vector<uint8_t>& mask, const composite::MouthAlign& a,
                                          bool seamless, const std::string& what, bool keep_colour = false) {
-  SCOPED_TRACE(what + (seamless ? " seamless" : " no seamless") + (keep_colour ? " shifted patches, luma" : ""));
+  SCOPED_TRACE(what + (seamless ? " seamless" : " no seamless") + (keep_colour ? " shifted patches, luma, band 2" : ""));
   DetailOptions opt;
   opt.seamless = seamless;
   opt.shift_patches = opt.luma_poisson = keep_colour;  // issue 14's variants
+  if (keep_colour) opt.poisson_band = 2;
   const HostChain::Result want = host.run(raster, mask, a, opt);
   // The host chain's stages are the references (the MouthWarp tests check
   // more): the crop and its mask.

@@ -151,6 +151,26 @@ TEST_F(PoissonVk, LumaCorrectionMatchesTheCpuAndKeepsTheGuidesChroma) {
   }
 }
 
+TEST(PoissonBand, GrowsAndShrinksTheMaskBeforeTheCoverage) {
+  const int w = 21, h = 17;
+  std::vector<uint8_t> mask(size_t(w) * h, 0), all(size_t(w) * h, 1);
+  mask[size_t(8) * w + 10] = 255;  // one pixel
+  auto count = [](const std::vector<uint8_t>& o) { return std::count(o.begin(), o.end(), uint8_t(1)); };
+  EXPECT_EQ(count(seamless_region_band(w, h, mask, all, 0)), 1);
+  EXPECT_EQ(count(seamless_region_band(w, h, mask, all, 2)), 25);  // a 5x5 square
+  EXPECT_EQ(count(seamless_region_band(w, h, mask, all, -1)), 0);
+  std::vector<uint8_t> block(size_t(w) * h, 0);
+  for (int y = 4; y <= 10; ++y)
+    for (int x = 5; x <= 13; ++x) block[size_t(y) * w + x] = 200;
+  EXPECT_EQ(count(seamless_region_band(w, h, block, all, -2)), 3 * 5);  // 7x9 shrunk to 3x5
+  EXPECT_EQ(count(seamless_region_band(w, h, block, all, 0)), 7 * 9);
+  // The coverage and the border still bound it.
+  std::vector<uint8_t> left(size_t(w) * h, 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < 9; ++x) left[size_t(y) * w + x] = 1;
+  EXPECT_EQ(count(seamless_region_band(w, h, block, left, 3)), 7 * 13);  // grown to x 2..16, y 1..13, cut to x 2..8
+}
+
 TEST_F(PoissonVk, WholeFrameInterior) {
   // The largest Omega the pipeline can give at 241 x 201: every interior
   // pixel (the loop-iteration budget of the coarse workgroup holds).

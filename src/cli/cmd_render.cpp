@@ -51,6 +51,7 @@ Runner setup_render(CLI::App& app) {
     SceneArgs scene;
     std::string textgrid, text, audio, out, frames, view, size = "1280x720", format = "png", video, device;
     int threads = 0;
+    int poisson_band = 0;
     bool no_detail = false, no_seamless = false, cpu = false, force = false, quiet = false, exhaustive = false;
     std::string search = "auto", poisson_colour = "rgb", patch_colour = "database";
   };
@@ -77,6 +78,7 @@ Runner setup_render(CLI::App& app) {
   c->add_flag("--no-seamless", a->no_seamless, "Skip the Poisson seamless transition");
   add_poisson_colour_option(c, a->poisson_colour);
   add_patch_colour_option(c, a->patch_colour);
+  add_poisson_band_option(c, a->poisson_band);
   c->add_option("--format", a->format, "Frame files: png (8-bit sRGB) or exr (half linear RGBA + mask, id, Z)")
       ->check(CLI::IsMember({"png", "exr"}))
       ->capture_default_str();
@@ -107,6 +109,7 @@ Runner setup_render(CLI::App& app) {
     job.seamless = !a->no_seamless;
     job.luma_poisson = a->poisson_colour == "luma";
     job.shift_patches = a->patch_colour == "shifted";
+    job.poisson_band = a->poisson_band;
     job.format = a->format == "exr" ? pipeline::FrameFormat::Exr : pipeline::FrameFormat::Png;
     job.video = a->video;
     job.cpu = a->cpu;

@@ -16,6 +16,7 @@ Runner setup_restore(CLI::App& app) {
   struct Args {
     std::string input, teeth, teeth_landmarks, landmarks, syllables, textgrid, text, audio, tongue_db, mouth_db, wall,
         out, frames, video, device, search = "auto", poisson_colour = "rgb", patch_colour = "database";
+    int poisson_band = 0;
     bool no_detail = false, no_seamless = false, cpu = false, force = false, quiet = false, exhaustive = false;
   };
   auto a = std::make_shared<Args>();
@@ -46,6 +47,7 @@ Runner setup_restore(CLI::App& app) {
   c->add_flag("--no-seamless", a->no_seamless, "Skip the Poisson seamless transition");
   add_poisson_colour_option(c, a->poisson_colour);
   add_patch_colour_option(c, a->patch_colour);
+  add_poisson_band_option(c, a->poisson_band);
   c->add_flag("--cpu", a->cpu, "CPU references for crop, search, blend, Poisson and paste (the raster stays on Vulkan)");
   add_search_options(c, a->search, a->exhaustive);
   c->add_option("--device", a->device, "Vulkan device: name substring or index (see `innermouth devices`)");
@@ -75,6 +77,7 @@ Runner setup_restore(CLI::App& app) {
     job.options.seamless = !a->no_seamless;
     job.options.luma_poisson = a->poisson_colour == "luma";
     job.options.shift_patches = a->patch_colour == "shifted";
+    job.options.poisson_band = a->poisson_band;
     job.cpu = a->cpu;
     job.search = search_mode(a->search, a->exhaustive);
     job.device = a->device;

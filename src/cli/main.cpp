@@ -24,6 +24,7 @@ namespace {
 
 struct DetailArgs {
   std::string input, mask, db, out, nnf, before_after, device;
+  int poisson_band = 0;
   bool no_seamless = false, cpu = false, quiet = false;
   std::string search = "auto", poisson_colour = "rgb", patch_colour = "database";
   bool exhaustive = false;
@@ -74,6 +75,7 @@ int main(int argc, char** argv) {
   detail->add_flag("--no-seamless", da.no_seamless, "Skip the Poisson seamless transition");
   cli::add_poisson_colour_option(detail, da.poisson_colour);
   cli::add_patch_colour_option(detail, da.patch_colour);
+  cli::add_poisson_band_option(detail, da.poisson_band);
   detail->add_option("--device", da.device, "Vulkan device: name substring or index (see `innermouth devices`)");
   detail->add_flag("--cpu", da.cpu, "Use the CPU reference implementations instead of Vulkan");
   cli::add_search_options(detail, da.search, da.exhaustive);
@@ -132,6 +134,7 @@ int main(int argc, char** argv) {
       job.seamless = !da.no_seamless;
       job.luma_poisson = da.poisson_colour == "luma";
       job.shift_patches = da.patch_colour == "shifted";
+      job.poisson_band = da.poisson_band;
       job.cpu = da.cpu;
       job.search = cli::search_mode(da.search, da.exhaustive);
       job.device = da.device;

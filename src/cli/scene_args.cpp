@@ -86,6 +86,14 @@ void add_patch_colour_option(CLI::App* c, std::string& colour) {
       ->capture_default_str();
 }
 
+void add_poisson_band_option(CLI::App* c, int& band) {
+  c->add_option("--poisson-band", band,
+                "Move the seamless transition's boundary off the mask's edge: grow (> 0) or shrink (< 0) the mask by "
+                "this many database-frame pixels first (docs/detail.md); 0 is the paper's")
+      ->check(CLI::Range(-8, 8))
+      ->capture_default_str();
+}
+
 void add_search_options(CLI::App* c, std::string& search, bool& exhaustive) {
   c->add_option("--search", search,
                 "The exact patch search: pruned (bounds rule candidates out; the same answer), exhaustive (brute "

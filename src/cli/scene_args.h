@@ -33,6 +33,8 @@ void add_search_options(CLI::App* c, std::string& search, bool& exhaustive);
 void add_poisson_colour_option(CLI::App* c, std::string& colour);
 // --patch-colour database|shifted (DetailOptions::shift_patches; default database, the paper's).
 void add_patch_colour_option(CLI::App* c, std::string& colour);
+// --poisson-band K (DetailOptions::poisson_band; default 0, the paper's).
+void add_poisson_band_option(CLI::App* c, int& band);
 // The mode they give (--exhaustive wins; UsageError for both with another mode).
 SearchMode search_mode(const std::string& search, bool exhaustive);
 

@@ -117,7 +117,7 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
   Rgba8Image out = std::move(blended);
   if (opt.seamless) {
     t = Clock::now();
-    std::vector<uint8_t> omega = seamless_region(m.W, m.H, mask, covered);
+    std::vector<uint8_t> omega = seamless_region_band(m.W, m.H, mask, covered, opt.poisson_band);
     if (m.poisson) {
       VkPoissonStats ps;
       VkPoissonOptions po;

@@ -34,6 +34,11 @@ struct DetailOptions {
   // so the blend keeps the frame's colour and takes the database's detail.
   // The search is unchanged. false: the paper's blend.
   bool shift_patches = false;
+  // Omega's boundary moved off the mask's edge (issue 14): the mask grown
+  // (> 0) or shrunk (< 0) by this many pixels of the database frame before
+  // the Poisson region is made (detail/poisson.h seamless_region_band). Only
+  // the mask's pixels are pasted either way. 0: the paper's.
+  int poisson_band = 0;
 };
 
 struct DetailStats {

@@ -52,6 +52,12 @@ struct PoissonSolution {
 // SimplicialLDLT) on the Omega unknowns, three right-hand sides. `omega` is
 // w*h bytes, nonzero = inside; an empty Omega gives back the frame. Throws
 // std::invalid_argument when sizes differ or Omega touches the outer border.
+// The same with Omega's boundary moved: the mask grown (band > 0) or shrunk
+// (band < 0) by |band| pixels (3x3 steps, a square) before it meets the
+// patches' coverage (DetailOptions::poisson_band). band 0: seamless_region.
+std::vector<uint8_t> seamless_region_band(int w, int h, const std::vector<uint8_t>& mask,
+                                          const std::vector<uint8_t>& covered, int band);
+
 PoissonSolution poisson_solve_reference(const Rgba8Image& frame, const Rgba8Image& guide,
                                         const std::vector<uint8_t>& omega);
 

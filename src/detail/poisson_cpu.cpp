@@ -69,6 +69,34 @@ std::vector<uint8_t> seamless_region(int w, int h, const std::vector<uint8_t>& m
   return omega;
 }
 
+std::vector<uint8_t> seamless_region_band(int w, int h, const std::vector<uint8_t>& mask,
+                                          const std::vector<uint8_t>& covered, int band) {
+  if (band == 0 || mask.size() != size_t(w) * size_t(h) || w <= 0 || h <= 0)
+    return seamless_region(w, h, mask, covered);
+  std::vector<uint8_t> m(mask.size());
+  for (size_t i = 0; i < m.size(); ++i) m[i] = mask[i] > kMaskThreshold ? 1 : 0;
+  const uint8_t grow = band > 0 ? 1 : 0;  // a step sets a pixel to `grow` when a neighbour has it
+  for (int it = 0; it < std::abs(band); ++it) {
+    std::vector<uint8_t> next = m;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const size_t p = size_t(y) * w + x;
+        if (m[p] == grow) continue;
+        for (int dy = -1; dy <= 1 && next[p] != grow; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int u = x + dx, v = y + dy;
+            if (u >= 0 && v >= 0 && u < w && v < h && m[size_t(v) * w + u] == grow) {
+              next[p] = grow;
+              break;
+            }
+          }
+      }
+    m = std::move(next);
+  }
+  for (uint8_t& v : m) v = v ? 255 : 0;
+  return seamless_region(w, h, m, covered);
+}
+
 PoissonSolution poisson_solve_reference(const Rgba8Image& frame, const Rgba8Image& guide,
                                         const std::vector<uint8_t>& omega) {
   check_inputs("poisson_solve_reference", frame, guide, omega);

@@ -72,6 +72,7 @@ void run_detail(const DetailJob& a, const Say& say) {
   opt.seamless = a.seamless;
   opt.luma_poisson = a.luma_poisson;
   opt.shift_patches = a.shift_patches;
+  opt.poisson_band = a.poisson_band;
   for (size_t i = 0; i < frames.size(); ++i) {
     const fs::path& f = frames[i];
     const Rgba8Image frame = read_image(f);

@@ -20,6 +20,7 @@ struct DetailJob {
   bool seamless = true;
   bool luma_poisson = false;  // DetailOptions::luma_poisson
   bool shift_patches = false;  // DetailOptions::shift_patches
+  int poisson_band = 0;        // DetailOptions::poisson_band
   bool cpu = false;  // the CPU references instead of Vulkan
   SearchMode search = SearchMode::Auto;  // the exact search (detail/search_policy.h)
   std::string device;

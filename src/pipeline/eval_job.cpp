@@ -485,7 +485,8 @@ EvalSummary run_eval(const EvalJob& job, const Say& say) {
   j["backend"] = job.cpu ? "cpu" : "vulkan";
   j["options"] = {{"seamless", job.restore.seamless},
                   {"patch_colour", job.restore.shift_patches ? "shifted" : "database"},
-                  {"poisson_colour", job.restore.luma_poisson ? "luma" : "rgb"}};
+                  {"poisson_colour", job.restore.luma_poisson ? "luma" : "rgb"},
+                  {"poisson_band", job.restore.poisson_band}};
   j["device"] = ctx.device_name();
   j["validation"] = {{"enabled", ctx.validation_enabled()}, {"errors", ctx.validation_errors()}};
   j["approaches"] = means;

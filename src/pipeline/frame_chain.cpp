@@ -133,7 +133,7 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
     for (const PatchPos& q : queries)
       for (int y = kStride * q.row; y < kStride * q.row + kPatch; ++y)
         std::fill_n(covered.begin() + std::ptrdiff_t(size_t(y) * m.W + size_t(kStride * q.col)), kPatch, uint8_t(1));
-    omega = seamless_region(m.W, m.H, cmask, covered);
+    omega = seamless_region_band(m.W, m.H, cmask, covered, opt.poisson_band);
   }
 
   using Warp = composite::VkMouthWarp;

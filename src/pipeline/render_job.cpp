@@ -167,6 +167,7 @@ RunKey run_key(const RenderJob& job, const InputFiles& f, const vk::Context& ctx
   opt["seamless"] = job.seamless;
   opt["poisson_colour"] = job.luma_poisson ? "luma" : "rgb";
   opt["patch_colour"] = job.shift_patches ? "shifted" : "database";
+  opt["poisson_band"] = job.poisson_band;
   opt["format"] = job.format == FrameFormat::Exr ? "exr" : "png";
   opt["backend"] = job.cpu ? "cpu" : "vulkan";
   opt["device"] = ctx.device_name();
@@ -512,6 +513,7 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
   dopt.seamless = job.seamless;
   dopt.luma_poisson = job.luma_poisson;
   dopt.shift_patches = job.shift_patches;
+  dopt.poisson_band = job.poisson_band;
   sum.device = ctx.device_name();
   const auto tl = Clock::now();
   struct {

@@ -50,6 +50,7 @@ struct RenderJob {
   bool seamless = true;  // the Poisson transition after the blend
   bool luma_poisson = false;  // its correction on luminance only (DetailOptions::luma_poisson)
   bool shift_patches = false;  // mean-shifted patches (DetailOptions::shift_patches)
+  int poisson_band = 0;        // DetailOptions::poisson_band
   FrameFormat format = FrameFormat::Png;
   std::filesystem::path video;  // empty: no video
   bool cpu = false;  // the CPU references for crop, search, blend, Poisson and paste (the raster stays on Vulkan)

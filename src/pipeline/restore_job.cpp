@@ -208,6 +208,7 @@ RestoredFrame Restorer::restore(const Rgba8Image& frame, const std::vector<glm::
     dopt.seamless = opt.seamless;
     dopt.luma_poisson = opt.luma_poisson;
     dopt.shift_patches = opt.shift_patches;
+    dopt.poisson_band = opt.poisson_band;
     t = Clock::now();
     DetailStats ds;
     if (I.chain) {
@@ -455,6 +456,7 @@ RestoreSummary run_restore(const RestoreJob& job, const Say& say) {
   j["options"] = {{"detail", job.options.detail}, {"seamless", job.options.seamless},
                   {"poisson_colour", job.options.luma_poisson ? "luma" : "rgb"},
                   {"patch_colour", job.options.shift_patches ? "shifted" : "database"},
+                  {"poisson_band", job.options.poisson_band},
                   {"backend", job.cpu ? "cpu" : "vulkan"}, {"search", search_mode_name(job.search)},
                   {"frames", job.frames.empty() ? "all" : job.frames}, {"video", job.video.string()},
                   {"min_mouth_pixels", job.options.min_mouth_pixels}};

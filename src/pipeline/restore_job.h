@@ -81,6 +81,7 @@ struct RestoreOptions {
   bool seamless = true;
   bool luma_poisson = false;  // DetailOptions::luma_poisson
   bool shift_patches = false;  // DetailOptions::shift_patches
+  int poisson_band = 0;        // DetailOptions::poisson_band
   int min_mouth_pixels = 30;  // a shut mouth: passed through
 };
 
