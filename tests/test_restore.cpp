@@ -99,7 +99,9 @@ TEST(FacePose, RecoversAKnownPoseFromItsLandmarks) {
     EXPECT_NEAR(a.x, truth.angles_deg().x, 0.05);
     EXPECT_NEAR(a.y, truth.angles_deg().y, 0.05);
     EXPECT_NEAR(a.z, truth.angles_deg().z, 0.05);
-    if (yaw != 0) EXPECT_EQ(a.x > 0, yaw > 0) << "rot(yaw > 0) points the face toward image right";
+    if (yaw != 0) {
+      EXPECT_EQ(a.x > 0, yaw > 0) << "rot(yaw > 0) points the face toward image right";
+    }
     // A guess from a nearby pose (video) gives the same answer.
     im::model::FacePose near = truth;
     near.R = rot(yaw + 4, pitch - 3, roll);

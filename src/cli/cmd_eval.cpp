@@ -14,11 +14,10 @@ namespace im::cli {
 
 Runner setup_eval(CLI::App& app) {
   struct Args {
-    std::string protocol, out, device, search = "auto", poisson_colour = "rgb", patch_colour = "database";
-    int poisson_band = 0;
-    bool no_seamless = false;
+    std::string protocol, out, device, search = "auto";
     int max_targets = 0;
     bool cpu = false, force = false, quiet = false, exhaustive = false;
+    DetailChoice chain;
   };
   auto a = std::make_shared<Args>();
   auto* c = app.add_subcommand(
@@ -30,10 +29,7 @@ Runner setup_eval(CLI::App& app) {
   c->add_option("--out", a->out, "Output directory")->required();
   c->add_option("--max-targets", a->max_targets, "At most this many targets per person (0: all)")
       ->check(CLI::Range(0, 100000));
-  c->add_flag("--no-seamless", a->no_seamless, "Approaches (1)-(3) without the Poisson seamless transition");
-  add_poisson_colour_option(c, a->poisson_colour);
-  add_patch_colour_option(c, a->patch_colour);
-  add_poisson_band_option(c, a->poisson_band);
+  a->chain.add_to(c, "Approaches (1)-(3) without the Poisson seamless transition");
   c->add_flag("--cpu", a->cpu, "CPU references for crop, search, blend, Poisson and paste (the raster stays on Vulkan)");
   add_search_options(c, a->search, a->exhaustive);
   c->add_option("--device", a->device, "Vulkan device: name substring or index (see `innermouth devices`)");
@@ -48,10 +44,7 @@ Runner setup_eval(CLI::App& app) {
     job.search = search_mode(a->search, a->exhaustive);
     job.device = a->device;
     job.max_targets = a->max_targets;
-    job.restore.seamless = !a->no_seamless;
-    job.restore.luma_poisson = a->poisson_colour == "luma";
-    job.restore.shift_patches = a->patch_colour == "shifted";
-    job.restore.poisson_band = a->poisson_band;
+    job.restore.chain = a->chain.options();
     job.force = a->force;
     const pipeline::EvalSummary s = pipeline::run_eval(job, say_unless(a->quiet));
     if (!a->quiet)

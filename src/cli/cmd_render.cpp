@@ -51,9 +51,9 @@ Runner setup_render(CLI::App& app) {
     SceneArgs scene;
     std::string textgrid, text, audio, out, frames, view, size = "1280x720", format = "png", video, device;
     int threads = 0;
-    int poisson_band = 0;
-    bool no_detail = false, no_seamless = false, cpu = false, force = false, quiet = false, exhaustive = false;
-    std::string search = "auto", poisson_colour = "rgb", patch_colour = "database";
+    bool no_detail = false, cpu = false, force = false, quiet = false, exhaustive = false;
+    std::string search = "auto";
+    DetailChoice chain;
   };
   auto a = std::make_shared<Args>();
   a->scene.syllables_required = false;
@@ -75,10 +75,7 @@ Runner setup_render(CLI::App& app) {
                 "yaw,pitch in degrees: orbit the camera about the mouth (default: the glTF camera, else 0,0)");
   c->add_option("--size", a->size, "Frame size WxH")->capture_default_str();
   c->add_flag("--no-detail", a->no_detail, "The raster's frames only (no Detailization, no paste)");
-  c->add_flag("--no-seamless", a->no_seamless, "Skip the Poisson seamless transition");
-  add_poisson_colour_option(c, a->poisson_colour);
-  add_patch_colour_option(c, a->patch_colour);
-  add_poisson_band_option(c, a->poisson_band);
+  a->chain.add_to(c);
   c->add_option("--format", a->format, "Frame files: png (8-bit sRGB) or exr (half linear RGBA + mask, id, Z)")
       ->check(CLI::IsMember({"png", "exr"}))
       ->capture_default_str();
@@ -106,10 +103,7 @@ Runner setup_render(CLI::App& app) {
     job.out = a->out;
     job.frames = a->frames;
     job.detail = !a->no_detail;
-    job.seamless = !a->no_seamless;
-    job.luma_poisson = a->poisson_colour == "luma";
-    job.shift_patches = a->patch_colour == "shifted";
-    job.poisson_band = a->poisson_band;
+    job.detail_options = a->chain.options();
     job.format = a->format == "exr" ? pipeline::FrameFormat::Exr : pipeline::FrameFormat::Png;
     job.video = a->video;
     job.cpu = a->cpu;

@@ -15,9 +15,9 @@ namespace im::cli {
 Runner setup_restore(CLI::App& app) {
   struct Args {
     std::string input, teeth, teeth_landmarks, landmarks, syllables, textgrid, text, audio, tongue_db, mouth_db, wall,
-        out, frames, video, device, search = "auto", poisson_colour = "rgb", patch_colour = "database";
-    int poisson_band = 0;
-    bool no_detail = false, no_seamless = false, cpu = false, force = false, quiet = false, exhaustive = false;
+        out, frames, video, device, search = "auto";
+    bool no_detail = false, cpu = false, force = false, quiet = false, exhaustive = false;
+    DetailChoice chain;
   };
   auto a = std::make_shared<Args>();
   auto* c = app.add_subcommand(
@@ -44,10 +44,7 @@ Runner setup_restore(CLI::App& app) {
   c->add_option("--frames", a->frames, "Frames, OpenImageIO's sequence syntax (7, 10-59, 1-100x5, 3,7,20-30); default: all");
   c->add_option("--video", a->video, "Also encode the frames as H.264 MP4 at the input's frame rate, with its audio");
   c->add_flag("--no-detail", a->no_detail, "The raster composite only (no Detailization)");
-  c->add_flag("--no-seamless", a->no_seamless, "Skip the Poisson seamless transition");
-  add_poisson_colour_option(c, a->poisson_colour);
-  add_patch_colour_option(c, a->patch_colour);
-  add_poisson_band_option(c, a->poisson_band);
+  a->chain.add_to(c);
   c->add_flag("--cpu", a->cpu, "CPU references for crop, search, blend, Poisson and paste (the raster stays on Vulkan)");
   add_search_options(c, a->search, a->exhaustive);
   c->add_option("--device", a->device, "Vulkan device: name substring or index (see `innermouth devices`)");
@@ -74,10 +71,7 @@ Runner setup_restore(CLI::App& app) {
     job.frames = a->frames;
     job.video = a->video;
     job.options.detail = !a->no_detail;
-    job.options.seamless = !a->no_seamless;
-    job.options.luma_poisson = a->poisson_colour == "luma";
-    job.options.shift_patches = a->patch_colour == "shifted";
-    job.options.poisson_band = a->poisson_band;
+    job.options.chain = a->chain.options();
     job.cpu = a->cpu;
     job.search = search_mode(a->search, a->exhaustive);
     job.device = a->device;

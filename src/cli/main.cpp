@@ -24,10 +24,10 @@ namespace {
 
 struct DetailArgs {
   std::string input, mask, db, out, nnf, before_after, device;
-  int poisson_band = 0;
-  bool no_seamless = false, cpu = false, quiet = false;
-  std::string search = "auto", poisson_colour = "rgb", patch_colour = "database";
+  bool cpu = false, quiet = false;
+  std::string search = "auto";
   bool exhaustive = false;
+  cli::DetailChoice chain;
 };
 
 int run_devices() {
@@ -72,10 +72,7 @@ int main(int argc, char** argv) {
   detail->add_option("--out", da.out, "Output image, or a directory when --input is one")->required();
   detail->add_option("--nnf", da.nnf, "Write the nearest-neighbour field as CSV (a directory of CSVs for a sequence)");
   detail->add_option("--before-after", da.before_after, "Also write input | output side by side (single image)");
-  detail->add_flag("--no-seamless", da.no_seamless, "Skip the Poisson seamless transition");
-  cli::add_poisson_colour_option(detail, da.poisson_colour);
-  cli::add_patch_colour_option(detail, da.patch_colour);
-  cli::add_poisson_band_option(detail, da.poisson_band);
+  da.chain.add_to(detail);
   detail->add_option("--device", da.device, "Vulkan device: name substring or index (see `innermouth devices`)");
   detail->add_flag("--cpu", da.cpu, "Use the CPU reference implementations instead of Vulkan");
   cli::add_search_options(detail, da.search, da.exhaustive);
@@ -131,10 +128,7 @@ int main(int argc, char** argv) {
       job.out = da.out;
       job.nnf = da.nnf;
       job.before_after = da.before_after;
-      job.seamless = !da.no_seamless;
-      job.luma_poisson = da.poisson_colour == "luma";
-      job.shift_patches = da.patch_colour == "shifted";
-      job.poisson_band = da.poisson_band;
+      job.options = da.chain.options();
       job.cpu = da.cpu;
       job.search = cli::search_mode(da.search, da.exhaustive);
       job.device = da.device;

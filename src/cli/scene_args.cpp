@@ -70,28 +70,32 @@ void parse_size(const std::string& s, int& w, int& h) {
   if (w < 16 || h < 16 || w > 8192 || h > 8192) throw bad();
 }
 
-void add_poisson_colour_option(CLI::App* c, std::string& colour) {
-  c->add_option("--poisson-colour", colour,
+void DetailChoice::add_to(CLI::App* c, const std::string& seamless_help) {
+  c->add_flag("--no-seamless", no_seamless, seamless_help);
+  c->add_option("--poisson-colour", poisson_colour,
                 "The seamless transition's correction: rgb (per channel, the paper's) or luma (luminance only, "
                 "the chroma stays the blend's; docs/detail.md)")
       ->check(CLI::IsMember({"rgb", "luma"}))
       ->capture_default_str();
-}
-
-void add_patch_colour_option(CLI::App* c, std::string& colour) {
-  c->add_option("--patch-colour", colour,
+  c->add_option("--patch-colour", patch_colour,
                 "The blended patches' colour: database (as found, the paper's) or shifted (each moved to its query "
                 "patch's mean colour: the frame's colour with the database's detail; docs/detail.md)")
       ->check(CLI::IsMember({"database", "shifted"}))
       ->capture_default_str();
-}
-
-void add_poisson_band_option(CLI::App* c, int& band) {
-  c->add_option("--poisson-band", band,
+  c->add_option("--poisson-band", poisson_band,
                 "Move the seamless transition's boundary off the mask's edge: grow (> 0) or shrink (< 0) the mask by "
                 "this many database-frame pixels first (docs/detail.md); 0 is the paper's")
       ->check(CLI::Range(-8, 8))
       ->capture_default_str();
+}
+
+DetailOptions DetailChoice::options() const {
+  DetailOptions o;
+  o.seamless = !no_seamless;
+  o.luma_poisson = poisson_colour == "luma";
+  o.shift_patches = patch_colour == "shifted";
+  o.poisson_band = poisson_band;
+  return o;
 }
 
 void add_search_options(CLI::App* c, std::string& search, bool& exhaustive) {

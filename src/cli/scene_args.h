@@ -4,8 +4,9 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
-#include "pipeline/inputs.h"
+#include "detail/detail.h"
 #include "detail/search_policy.h"
+#include "pipeline/inputs.h"
 #include "preview/scene.h"
 
 namespace im::cli {
@@ -29,12 +30,18 @@ void parse_size(const std::string& s, int& w, int& h);
 
 // --search auto|pruned|exhaustive and --exhaustive (detail, render).
 void add_search_options(CLI::App* c, std::string& search, bool& exhaustive);
-// --poisson-colour rgb|luma (DetailOptions::luma_poisson; default rgb, the paper's).
-void add_poisson_colour_option(CLI::App* c, std::string& colour);
-// --patch-colour database|shifted (DetailOptions::shift_patches; default database, the paper's).
-void add_patch_colour_option(CLI::App* c, std::string& colour);
-// --poisson-band K (DetailOptions::poisson_band; default 0, the paper's).
-void add_poisson_band_option(CLI::App* c, int& band);
+// Detailization's options, as every command that runs it takes them:
+// --no-seamless, --poisson-colour rgb|luma, --patch-colour database|shifted,
+// --poisson-band K (detail/detail.h DetailOptions; the defaults are the
+// paper's).
+struct DetailChoice {
+  bool no_seamless = false;
+  std::string poisson_colour = "rgb", patch_colour = "database";
+  int poisson_band = 0;
+  // `seamless_help`: the --no-seamless line (eval's differs).
+  void add_to(CLI::App* c, const std::string& seamless_help = "Skip the Poisson seamless transition");
+  DetailOptions options() const;
+};
 // The mode they give (--exhaustive wins; UsageError for both with another mode).
 SearchMode search_mode(const std::string& search, bool exhaustive);
 

@@ -19,6 +19,10 @@ struct Rgba8Image {
   bool empty() const { return px.empty(); }
 };
 
+// Rec. 601 luma Y = 0.299 R + 0.587 G + 0.114 B of 8-bit R, G, B (not rounded):
+// the luminance every measure and the tongue database use.
+inline double luma601(const uint8_t* rgb) { return 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2]; }
+
 // Largest image read_image accepts (checked from the header, before decoding).
 constexpr int kMaxImageSide = 16384;
 constexpr int64_t kMaxImagePixels = int64_t(64) << 20;  // 64 Mpixel = 256 MB of RGBA8

@@ -154,8 +154,8 @@ void run_demo(const DemoJob& job, const Say& say_line) {
     RenderJob v = rj;
     v.out = dir / "compare" / name;
     v.detail = detail;
-    v.seamless = seamless;
-    v.shift_patches = v.luma_poisson = shift;
+    v.detail_options.seamless = seamless;
+    v.detail_options.shift_patches = v.detail_options.luma_poisson = shift;
     v.frames = spec;
     v.video.clear();
     run_render(v);

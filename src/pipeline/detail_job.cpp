@@ -68,11 +68,7 @@ void run_detail(const DetailJob& a, const Say& say) {
   if (sequence) fs::create_directories(a.out, ec);
   if (sequence && !a.nnf.empty()) fs::create_directories(a.nnf, ec);
 
-  DetailOptions opt;
-  opt.seamless = a.seamless;
-  opt.luma_poisson = a.luma_poisson;
-  opt.shift_patches = a.shift_patches;
-  opt.poisson_band = a.poisson_band;
+  const DetailOptions& opt = a.options;
   for (size_t i = 0; i < frames.size(); ++i) {
     const fs::path& f = frames[i];
     const Rgba8Image frame = read_image(f);

@@ -5,8 +5,9 @@
 #include <filesystem>
 #include <string>
 
-#include "detail/search_policy.h"
 #include "core/image.h"
+#include "detail/detail.h"
+#include "detail/search_policy.h"
 #include "pipeline/progress.h"
 
 namespace im::pipeline {
@@ -17,10 +18,7 @@ struct DetailJob {
   std::filesystem::path mouth_db, out;
   std::filesystem::path nnf;           // optional: method.md's CSV (a directory of CSVs for a sequence)
   std::filesystem::path before_after;  // optional, single image: input | output side by side
-  bool seamless = true;
-  bool luma_poisson = false;  // DetailOptions::luma_poisson
-  bool shift_patches = false;  // DetailOptions::shift_patches
-  int poisson_band = 0;        // DetailOptions::poisson_band
+  DetailOptions options;  // the Poisson transition and the colour variants
   bool cpu = false;  // the CPU references instead of Vulkan
   SearchMode search = SearchMode::Auto;  // the exact search (detail/search_policy.h)
   std::string device;

@@ -14,6 +14,7 @@
 
 #include "core/error.h"
 #include "core/manifest_util.h"
+#include "core/problems.h"
 #include "formats/teeth.h"
 #include "mouthdb/mouth_db.h"
 #include "phonetics/planner.h"
@@ -72,10 +73,8 @@ Protocol read_protocol(const fs::path& p) {
     throw InputError(where(name, "", "invalid JSON: " + one_line(e.what())));
   }
   if (!m.is_object()) throw InputError(where(name, "", "expected a JSON object at the top level"));
-  if (m.value("format", "") != "innermouth-eval-protocol")
-    throw InputError(where(name, "format", "expected \"innermouth-eval-protocol\""));
-  if (!m.contains("version") || !m["version"].is_number_integer() || m["version"].get<int>() != 1)
-    throw InputError(where(name, "version", "expected 1"));
+  Problems problems(Problems::Mode::kThrowFirst);
+  check_format_version(m, name, "innermouth-eval-protocol", {1}, problems);
   const fs::path base = p.parent_path();
   auto path_of = [&](const nlohmann::json& o, const std::string& key, const std::string& field, bool required) -> fs::path {
     auto it = o.find(key);
@@ -151,35 +150,13 @@ Rgba8Image resample(const Rgba8Image& img, double s) {
   return out;
 }
 
-// A teeth photo resampled like the targets, written beside the outputs so
-// that the extraction reads it as a file.
-fs::path scaled_photo(const fs::path& photo, double s, const fs::path& dir, const std::string& stem) {
-  if (s == 1) return photo;
-  fs::create_directories(dir);
-  const fs::path p = dir / (stem + ".png");
-  write_image_atomic(p, resample(read_image(photo), s));
-  return p;
+// A teeth photo (and its landmarks, when given) resampled like the targets.
+std::unique_ptr<RestoreTeeth> scaled_teeth(const fs::path& photo, const fs::path& landmarks, double s) {
+  TeethInput in = load_teeth(photo, landmarks);
+  in.image = resample(in.image, s);
+  for (auto& q : in.points) q = {float(q[0] * s), float(q[1] * s)};
+  return load_restore_teeth(in);
 }
-fs::path scaled_landmarks(const fs::path& lm, const fs::path& photo, double s, const fs::path& dir,
-                          const std::string& stem) {
-  if (lm.empty() || s == 1) return lm;
-  const Rgba8Image img = read_image(photo);
-  const auto pts = load_face_landmarks(lm, photo, img);
-  json j;
-  j["format"] = "innermouth-teeth-landmarks";
-  j["version"] = 1;
-  j["scheme"] = "ibug68";
-  j["width"] = int(std::lround(img.width * s));
-  j["height"] = int(std::lround(img.height * s));
-  json a = json::array();
-  for (const auto& q : pts) a.push_back({q[0] * s, q[1] * s});
-  j["points"] = a;
-  const fs::path p = dir / (stem + "-landmarks.json");
-  write_text_atomic(p, j.dump(1) + "\n");
-  return p;
-}
-
-double luma(const uint8_t* p) { return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]; }
 
 Rgba8Image telea(const Rgba8Image& cut, const std::vector<uint8_t>& mask) {
   cv::Mat rgba(cut.height, cut.width, CV_8UC4, const_cast<uint8_t*>(cut.px.data())), rgb, res;
@@ -191,17 +168,10 @@ Rgba8Image telea(const Rgba8Image& cut, const std::vector<uint8_t>& mask) {
   return out;
 }
 
-// The tongue database's image of median mean luminance over its pixels.
+// The tongue database's image of median mean luminance over its tongue pixels.
 int still_tongue_image(const TongueDb& db) {
   std::vector<std::pair<double, int>> v;
-  for (int i = 0; i < db.image_count(); ++i) {
-    const uint8_t* p = db.image(i);
-    double s = 0;
-    int64_t n = 0;
-    for (size_t k = 0; k < db.image_bytes(); k += 4)
-      if (p[k + 3] >= 128) s += luma(p + k), ++n;
-    v.emplace_back(n ? s / double(n) : 0.0, i);
-  }
+  for (int i = 0; i < db.image_count(); ++i) v.emplace_back(db.image_mean_luma(i), i);
   if (v.empty()) return -1;
   std::sort(v.begin(), v.end());
   return v[v.size() / 2].second;
@@ -313,7 +283,7 @@ double masked_luma_psnr(const Rgba8Image& a, const Rgba8Image& b, const std::vec
   int64_t n = 0;
   for (size_t i = 0; i < mask.size(); ++i) {
     if (mask[i] <= 127) continue;
-    const double d = luma(&a.px[i * 4]) - luma(&b.px[i * 4]);
+    const double d = luma601(&a.px[i * 4]) - luma601(&b.px[i * 4]);
     se += d * d;
     ++n;
   }
@@ -343,7 +313,6 @@ EvalSummary run_eval(const EvalJob& job, const Say& say) {
                                    "\"); evaluate with a database that does not know the person"));
     }
 
-  fs::create_directories(job.out / "work", ec);
   for (int a = 0; a < kApproaches; ++a) fs::create_directories(job.out / "restored" / kNames[a], ec);
   if (ec) throw InputError(where(job.out.string(), "", "cannot create the output directory: " + ec.message()));
 
@@ -362,13 +331,8 @@ EvalSummary run_eval(const EvalJob& job, const Say& say) {
   constexpr int kSide = 180;
   for (size_t pi = 0; pi < pr.people.size(); ++pi) {
     const Person& ps = pr.people[pi];
-    const fs::path work = job.out / "work";
-    const fs::path own_photo = scaled_photo(ps.teeth, pr.upscale, work, ps.name + "-teeth");
-    const fs::path own_lm = scaled_landmarks(ps.teeth_landmarks, ps.teeth, pr.upscale, work, ps.name + "-teeth");
-    const fs::path oth_photo = scaled_photo(ps.other, pr.upscale, work, ps.name + "-other-teeth");
-    const fs::path oth_lm = scaled_landmarks(ps.other_landmarks, ps.other, pr.upscale, work, ps.name + "-other-teeth");
-    const auto own = load_restore_teeth(own_photo, own_lm);
-    const auto other = load_restore_teeth(oth_photo, oth_lm);
+    const auto own = scaled_teeth(ps.teeth, ps.teeth_landmarks, pr.upscale);
+    const auto other = scaled_teeth(ps.other, ps.other_landmarks, pr.upscale);
     const size_t n = job.max_targets > 0 ? std::min<size_t>(ps.targets.size(), size_t(job.max_targets))
                                          : ps.targets.size();
     for (size_t ti = 0; ti < n; ++ti) {
@@ -483,10 +447,7 @@ EvalSummary run_eval(const EvalJob& job, const Say& say) {
   j["psnr_definition"] = "eq. (4) over the inner-lip polygon (landmarks 60-67): 10 log10(sum 255^2 / sum (y - s)^2), "
                          "y and s the Rec. 601 luminance 0.299 R + 0.587 G + 0.114 B of 8-bit sRGB, not rounded";
   j["backend"] = job.cpu ? "cpu" : "vulkan";
-  j["options"] = {{"seamless", job.restore.seamless},
-                  {"patch_colour", job.restore.shift_patches ? "shifted" : "database"},
-                  {"poisson_colour", job.restore.luma_poisson ? "luma" : "rgb"},
-                  {"poisson_band", job.restore.poisson_band}};
+  j["options"] = detail_options_json(job.restore.chain);
   j["device"] = ctx.device_name();
   j["validation"] = {{"enabled", ctx.validation_enabled()}, {"errors", ctx.validation_errors()}};
   j["approaches"] = means;

@@ -39,31 +39,28 @@ double delta_e76(const LabMean& x, const LabMean& y) {
   return std::sqrt((x.L - y.L) * (x.L - y.L) + (x.a - y.a) * (x.a - y.a) + (x.b - y.b) * (x.b - y.b));
 }
 
-Seam seam_gradient(const Rgba8Image& img, const std::vector<uint8_t>& mask) {
-  const int W = img.width, H = img.height;
+namespace {
+
+// The mask's boundary band (fidelity.h): width * height bytes, 1 inside it.
+std::vector<uint8_t> boundary_band(int W, int H, const std::vector<uint8_t>& mask) {
   if (mask.size() != size_t(W) * H) throw InputError("fidelity: the mask is not the image's size");
   auto in = [&](int x, int y) { return mask[size_t(y) * W + x] > 127; };
-  std::vector<uint8_t> edge(size_t(W) * H, 0), band(size_t(W) * H, 0);
+  std::vector<uint8_t> band(size_t(W) * H, 0);
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {
       const bool c = in(x, y);
-      if ((x > 0 && in(x - 1, y) != c) || (x + 1 < W && in(x + 1, y) != c) || (y > 0 && in(x, y - 1) != c) ||
-          (y + 1 < H && in(x, y + 1) != c))
-        edge[size_t(y) * W + x] = 1;
+      const bool edge = (x > 0 && in(x - 1, y) != c) || (x + 1 < W && in(x + 1, y) != c) ||
+                        (y > 0 && in(x, y - 1) != c) || (y + 1 < H && in(x, y + 1) != c);
+      if (!edge) continue;
+      for (int v = std::max(0, y - 1); v <= std::min(H - 1, y + 1); ++v)
+        for (int u = std::max(0, x - 1); u <= std::min(W - 1, x + 1); ++u) band[size_t(v) * W + u] = 1;
     }
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      if (!edge[size_t(y) * W + x]) continue;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int u = x + dx, v = y + dy;
-          if (u >= 0 && v >= 0 && u < W && v < H) band[size_t(v) * W + u] = 1;
-        }
-    }
-  auto Y = [&](int x, int y) {
-    const uint8_t* p = img.at(x, y);
-    return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
-  };
+  return band;
+}
+
+Seam gradient_over(const Rgba8Image& img, const std::vector<uint8_t>& band) {
+  const int W = img.width, H = img.height;
+  auto Y = [&](int x, int y) { return luma601(img.at(x, y)); };
   Seam s;
   double sum = 0;
   for (int y = 0; y < H; ++y)
@@ -76,6 +73,12 @@ Seam seam_gradient(const Rgba8Image& img, const std::vector<uint8_t>& mask) {
     }
   s.gradient = s.pixels ? sum / double(s.pixels) : 0.0;
   return s;
+}
+
+}  // namespace
+
+Seam seam_gradient(const Rgba8Image& img, const std::vector<uint8_t>& mask) {
+  return gradient_over(img, boundary_band(img.width, img.height, mask));
 }
 
 Fidelity fidelity(const Rgba8Image& raster, const Rgba8Image& output, const std::vector<uint32_t>& ids,
@@ -104,8 +107,9 @@ Fidelity fidelity_over(const Rgba8Image& raster, const Rgba8Image& output, const
     f.de_photo = delta_e76(f.output, photo);
     f.da_photo = f.output.a - photo.a;
   }
-  f.seam_output = seam_gradient(output, mask);
-  f.seam_raster = seam_gradient(raster, mask);
+  const std::vector<uint8_t> band = boundary_band(raster.width, raster.height, mask);  // once for both
+  f.seam_output = gradient_over(output, band);
+  f.seam_raster = gradient_over(raster, band);
   f.seam_ratio = f.seam_raster.gradient > 0 ? f.seam_output.gradient / f.seam_raster.gradient : 0.0;
   return f;
 }

@@ -6,7 +6,6 @@
 namespace im::pipeline {
 
 namespace {
-inline double luma(const uint8_t* p) { return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]; }
 }  // namespace
 
 FlickerPair flicker_pair(const Rgba8Image& raster_prev, const Rgba8Image& out_prev, const std::vector<uint8_t>& mask_prev,
@@ -23,8 +22,8 @@ FlickerPair flicker_pair(const Rgba8Image& raster_prev, const Rgba8Image& out_pr
   for (size_t i = 0; i < n; ++i) {
     if (mask[i] <= 127 && mask_prev[i] <= 127) continue;
     ++r.pixels;
-    so += std::abs(luma(&out.px[i * 4]) - luma(&out_prev.px[i * 4]));
-    sr += std::abs(luma(&raster.px[i * 4]) - luma(&raster_prev.px[i * 4]));
+    so += std::abs(luma601(&out.px[i * 4]) - luma601(&out_prev.px[i * 4]));
+    sr += std::abs(luma601(&raster.px[i * 4]) - luma601(&raster_prev.px[i * 4]));
   }
   if (r.pixels > 0) r.output = so / double(r.pixels), r.raster = sr / double(r.pixels);
   return r;

@@ -48,6 +48,20 @@ uint64_t hash_file(const fs::path& p, uint64_t* bytes) {
 
 std::string hash_bytes(const void* data, size_t size) { return hex64(XXH3_64bits(data, size)); }
 
+nlohmann::ordered_json input_entry(const fs::path& p) {
+  if (p.empty()) return nullptr;
+  uint64_t bytes = 0;
+  const std::string h = hash_path(p, &bytes);
+  return {{"path", p.string()}, {"bytes", bytes}, {"xxh3", h}};
+}
+
+nlohmann::ordered_json detail_options_json(const DetailOptions& o) {
+  return {{"seamless", o.seamless},
+          {"poisson_colour", o.luma_poisson ? "luma" : "rgb"},
+          {"patch_colour", o.shift_patches ? "shifted" : "database"},
+          {"poisson_band", o.poisson_band}};
+}
+
 std::string hash_path(const fs::path& p, uint64_t* bytes) {
   std::error_code ec;
   if (!fs::is_directory(p, ec)) return hex64(hash_file(p, bytes));

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "detail/detail.h"
 
 namespace im::pipeline {
 
@@ -18,6 +19,15 @@ namespace im::pipeline {
 // `bytes` gets the total size. InputError when unreadable.
 std::string hash_path(const std::filesystem::path& p, uint64_t* bytes = nullptr);
 std::string hash_bytes(const void* data, size_t size);
+
+// {"path", "bytes", "xxh3"} of an input file or directory (null for an
+// empty path), as run keys and run reports list their inputs.
+nlohmann::ordered_json input_entry(const std::filesystem::path& p);
+
+// Detailization's options as run keys and reports write them: "seamless",
+// "poisson_colour" (rgb|luma), "patch_colour" (database|shifted),
+// "poisson_band".
+nlohmann::ordered_json detail_options_json(const DetailOptions& o);
 
 // "0042" for frame 42 (4 digits, more when needed).
 std::string frame_stem(int frame);

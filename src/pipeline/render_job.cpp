@@ -145,12 +145,6 @@ fs::path syllable_file(const RenderJob& job) {
   return p;
 }
 
-json input_entry(const fs::path& p) {
-  uint64_t bytes = 0;
-  const std::string h = hash_path(p, &bytes);
-  return {{"path", p.string()}, {"bytes", bytes}, {"xxh3", h}};
-}
-
 // Everything that can change a frame's bytes.
 RunKey run_key(const RenderJob& job, const InputFiles& f, const vk::Context& ctx) {
   json in;
@@ -164,10 +158,7 @@ RunKey run_key(const RenderJob& job, const InputFiles& f, const vk::Context& ctx
   opt["size"] = {job.width, job.height};
   opt["view"] = job.view.orbit ? json{job.view.yaw_deg, job.view.pitch_deg} : json("gltf");
   opt["detail"] = job.detail;
-  opt["seamless"] = job.seamless;
-  opt["poisson_colour"] = job.luma_poisson ? "luma" : "rgb";
-  opt["patch_colour"] = job.shift_patches ? "shifted" : "database";
-  opt["poisson_band"] = job.poisson_band;
+  opt.update(detail_options_json(job.detail_options));
   opt["format"] = job.format == FrameFormat::Exr ? "exr" : "png";
   opt["backend"] = job.cpu ? "cpu" : "vulkan";
   opt["device"] = ctx.device_name();
@@ -509,11 +500,6 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
   const int fault_at = fault_env && *fault_env ? std::atoi(fault_env) : -1;
   RenderSummary sum;
   sum.total = int(frames.size());
-  DetailOptions dopt;
-  dopt.seamless = job.seamless;
-  dopt.luma_poisson = job.luma_poisson;
-  dopt.shift_patches = job.shift_patches;
-  dopt.poisson_band = job.poisson_band;
   sum.device = ctx.device_name();
   const auto tl = Clock::now();
   struct {
@@ -541,7 +527,7 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
         st["raster_ms"] = ms_since(t);
         st["raster_gpu_ms"] = sf.raster.gpu_ms;
         st["mask_pixels"] = sf.mask_pixels;
-        detail_frame(sf, chain.get(), host.get(), dopt, *fin);
+        detail_frame(sf, chain.get(), host.get(), job.detail_options, *fin);
         // Flicker against the frame before, when this run rendered it
         // (pipeline/flicker.h); a frame after a skipped one has none. No
         // copies: detail_frame leaves the raster in `sf` unless the output

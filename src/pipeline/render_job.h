@@ -26,6 +26,7 @@
 #include <functional>
 #include <string>
 
+#include "detail/detail.h"
 #include "detail/search_policy.h"
 #include "pipeline/inputs.h"
 #include "pipeline/progress.h"
@@ -47,10 +48,7 @@ struct RenderJob {
   preview::View view;
   int width = 1280, height = 720;
   bool detail = true;    // false: the raster's frames (no Detailization, no paste)
-  bool seamless = true;  // the Poisson transition after the blend
-  bool luma_poisson = false;  // its correction on luminance only (DetailOptions::luma_poisson)
-  bool shift_patches = false;  // mean-shifted patches (DetailOptions::shift_patches)
-  int poisson_band = 0;        // DetailOptions::poisson_band
+  DetailOptions detail_options;  // the Poisson transition and the colour variants (detail/detail.h)
   FrameFormat format = FrameFormat::Png;
   std::filesystem::path video;  // empty: no video
   bool cpu = false;  // the CPU references for crop, search, blend, Poisson and paste (the raster stays on Vulkan)

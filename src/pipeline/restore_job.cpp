@@ -66,11 +66,14 @@ std::vector<glm::vec2> to_points(const std::vector<std::array<float, 2>>& p) {
 }  // namespace
 
 std::unique_ptr<RestoreTeeth> load_restore_teeth(const fs::path& photo, const fs::path& landmarks) {
+  return load_restore_teeth(load_teeth(photo, landmarks));
+}
+
+std::unique_ptr<RestoreTeeth> load_restore_teeth(const TeethInput& in) {
   static std::atomic<uint64_t> next_id{1};
   auto t = std::make_unique<RestoreTeeth>();
   t->id = next_id++;
-  t->photo = photo;
-  const TeethInput in = load_teeth(photo, landmarks);
+  t->photo = in.image_path;
   t->extraction = teeth::extract_teeth(in);
   t->model = model::build_teeth_model(t->extraction);
   t->place = model::place_teeth(t->extraction);
@@ -204,11 +207,7 @@ RestoredFrame Restorer::restore(const Rgba8Image& frame, const std::vector<glm::
   } else {
     I.ensure_chain();
     const composite::MouthAlign a = filmed_align(lm, I.manifest);
-    DetailOptions dopt;
-    dopt.seamless = opt.seamless;
-    dopt.luma_poisson = opt.luma_poisson;
-    dopt.shift_patches = opt.shift_patches;
-    dopt.poisson_band = opt.poisson_band;
+    const DetailOptions& dopt = opt.chain;
     t = Clock::now();
     DetailStats ds;
     if (I.chain) {
@@ -298,13 +297,6 @@ struct Smoother {
     return prev;
   }
 };
-
-json input_entry(const fs::path& p) {
-  if (p.empty()) return nullptr;
-  uint64_t bytes = 0;
-  const std::string h = hash_path(p, &bytes);
-  return {{"path", p.string()}, {"bytes", bytes}, {"xxh3", h}};
-}
 
 }  // namespace
 
@@ -453,13 +445,11 @@ RestoreSummary run_restore(const RestoreJob& job, const Say& say) {
                  {"tongue_db", job.tongue_db.string()},
                  {"mouth_db", job.mouth_db.string()},
                  {"wall", input_entry(job.wall)}};
-  j["options"] = {{"detail", job.options.detail}, {"seamless", job.options.seamless},
-                  {"poisson_colour", job.options.luma_poisson ? "luma" : "rgb"},
-                  {"patch_colour", job.options.shift_patches ? "shifted" : "database"},
-                  {"poisson_band", job.options.poisson_band},
+  j["options"] = {{"detail", job.options.detail},
                   {"backend", job.cpu ? "cpu" : "vulkan"}, {"search", search_mode_name(job.search)},
                   {"frames", job.frames.empty() ? "all" : job.frames}, {"video", job.video.string()},
                   {"min_mouth_pixels", job.options.min_mouth_pixels}};
+  j["options"].update(detail_options_json(job.options.chain));
   j["camera"] = "pinhole, focal max(width, height) px, principal point at the image centre, no distortion";
   j["device"] = {{"name", ctx.device_name()}, {"cpu_device", ctx.is_cpu()}};
   j["validation"] = {{"enabled", ctx.validation_enabled()}, {"errors", ctx.validation_errors()}};

@@ -38,7 +38,9 @@
 #include <nlohmann/json.hpp>
 
 #include "core/image.h"
+#include "detail/detail.h"
 #include "detail/search_policy.h"
+#include "formats/teeth.h"
 #include "model/face_pose.h"
 #include "model/teeth_model.h"
 #include "mouthdb/mouth_db.h"
@@ -67,6 +69,8 @@ struct RestoreTeeth {
 // `landmarks` empty: dlib's detector. InputError naming the photo.
 std::unique_ptr<RestoreTeeth> load_restore_teeth(const std::filesystem::path& photo,
                                                  const std::filesystem::path& landmarks);
+// The same from a photo already in memory (eval resamples it first).
+std::unique_ptr<RestoreTeeth> load_restore_teeth(const TeethInput& in);
 
 // The tongue's schedule of a syllable file over at least `frames` frames
 // (30 fps): a timing that goes on past them is planned whole (to one second
@@ -78,10 +82,7 @@ std::vector<uint8_t> inner_lip_mask(const std::vector<glm::vec2>& lm, int width,
 
 struct RestoreOptions {
   bool detail = true;
-  bool seamless = true;
-  bool luma_poisson = false;  // DetailOptions::luma_poisson
-  bool shift_patches = false;  // DetailOptions::shift_patches
-  int poisson_band = 0;        // DetailOptions::poisson_band
+  DetailOptions chain;  // Detailization's options (detail/detail.h), when `detail`
   int min_mouth_pixels = 30;  // a shut mouth: passed through
 };
 

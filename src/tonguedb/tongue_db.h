@@ -38,8 +38,6 @@ constexpr int kTongueMaxSide = 4096;
 enum class TonguePart : uint8_t { kIn, kPeak, kOut };
 const char* tongue_part_name(TonguePart p);  // "in", "peak", "out"
 
-// Rec.601 luma of 8-bit R, G, B.
-inline double luma601(const uint8_t* rgb) { return 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2]; }
 constexpr uint8_t kTongueAlphaMin = 128;  // alpha >= this (i.e. > 127) is a tongue pixel
 
 // Luminance statistics of one image's tongue pixels.
