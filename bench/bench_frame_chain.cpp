@@ -134,8 +134,8 @@ void bench_frame_chain(const Options& opt, nlohmann::json& results, int width, i
       const char* name;
       DetailOptions o;
     };
-    std::vector<Variant> vars(4);
-    vars[0].name = "paper (default)";
+    std::vector<Variant> vars(5);
+    vars[0].name = "paper";
     vars[1].name = "shifted patches + luma Poisson";
     vars[1].o.shift_patches = vars[1].o.luma_poisson = true;
     vars[2].name = "shifted patches, no Poisson";
@@ -143,6 +143,8 @@ void bench_frame_chain(const Options& opt, nlohmann::json& results, int width, i
     vars[2].o.seamless = false;
     vars[3].name = "no Poisson";
     vars[3].o.seamless = false;
+    vars[4].name = "keep (the default)";
+    vars[4].o = keep_teeth_options();
     std::vector<std::vector<double>> vw(vars.size());
     for (const Variant& v : vars) chain.run(frames[0].raster.colour, frames[0].mask, frames[0].align, v.o);
     for (int rep = 0; rep < opt.reps; ++rep)

@@ -87,12 +87,18 @@ size_t count_diff(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) 
 // Checks one frame through both chains; returns the chain's result.
 pipeline::FrameChain::Result expect_same(pipeline::FrameChain& chain, HostChain& host, const Rgba8Image& raster,
                                          const std::vector<uint8_t>& mask, const composite::MouthAlign& a,
-                                         bool seamless, const std::string& what, bool keep_colour = false) {
-  SCOPED_TRACE(what + (seamless ? " seamless" : " no seamless") + (keep_colour ? " shifted patches, luma, band 2" : ""));
+                                         bool seamless, const std::string& what, int variant = 0) {
+  // Issue 14's variants: 1 shifted patches, luma, band 2; 2 the same with
+  // the agreement band instead (Omega from the pixels: one more submit).
+  const bool keep_colour = variant != 0;
+  SCOPED_TRACE(what + (seamless ? " seamless" : " no seamless") +
+               (variant == 1 ? " shifted patches, luma, band 2" : variant == 2 ? " shifted patches, luma, agree 16" : ""));
   DetailOptions opt;
   opt.seamless = seamless;
-  opt.shift_patches = opt.luma_poisson = keep_colour;  // issue 14's variants
-  if (keep_colour) opt.poisson_band = 2;
+  opt.shift_patches = opt.luma_poisson = keep_colour;
+  if (variant == 1) opt.poisson_band = 2;
+  if (variant == 2) opt.poisson_agree = 16;
+  const int agree_reads = seamless && variant == 2 ? 1 : 0;  // the submit that reads the crop and the blend back
   const HostChain::Result want = host.run(raster, mask, a, opt);
   // The host chain's stages are the references (the MouthWarp tests check
   // more): the crop and its mask.
@@ -135,9 +141,10 @@ pipeline::FrameChain::Result expect_same(pipeline::FrameChain& chain, HostChain&
   } else {
     // One submit per Poisson batch (each reads back its slots) + the last
     // one, which reads back frame + alpha (and a pruned search's counts);
-    // an empty Omega has no batch.
-    const int batches = got.submits - 1;
-    EXPECT_EQ(got.downloads, batches + 2 + (got.detail.pruned ? 1 : 0));
+    // an empty Omega has no batch. The agreement band's read-back is one
+    // more submit with two downloads.
+    const int batches = got.submits - 1 - agree_reads;
+    EXPECT_EQ(got.downloads, batches + 2 + 2 * agree_reads + (got.detail.pruned ? 1 : 0));
     if (got.detail.poisson_unknowns == 0) {
       EXPECT_EQ(batches, 0);
     } else {
@@ -259,11 +266,11 @@ TEST_F(FrameChain, SameBytesOnNoiseOfAwkwardSizes) {
     for (size_t i = 0; i < mask.size(); ++i)
       if (n[i] < 20) mask[i] = mask[i] ? 127 : 128;
     for (bool seamless : {true, false})
-      for (bool keep_colour : {false, true})
+      for (int variant : {0, 1, 2})
         expect_same(chain, host, raster, mask, a, seamless,
                     std::to_string(c.fw) + "x" + std::to_string(c.fh) + " db " + std::to_string(c.dw) + "x" +
                         std::to_string(c.dh),
-                    keep_colour);
+                    variant);
   }
 }
 

@@ -277,3 +277,83 @@ TEST(PoissonCpu, ToImageRoundsAndClamps) {
   for (int i = 0; i < 9; ++i) EXPECT_EQ(out.px[size_t(i / 3) * 4 + i % 3], expect[i]) << i;
   for (int p = 0; p < w * h; ++p) EXPECT_EQ(out.px[size_t(p) * 4 + 3], frame.px[size_t(p) * 4 + 3]);
 }
+
+// The agreement band (issue 14, seamless_region_agree): Omega grows from the
+// mask through covered pixels where frame and guide differ by more than the
+// tolerance, and stops where they agree, at the coverage's edge or at the
+// border. Awkward size, fixed seeds.
+TEST(PoissonRegion, AgreementBandStopsWhereFrameAndGuideAgree) {
+  const int w = 67, h = 43;
+  Rgba8Image frame(w, h), guide(w, h);
+  frame.px = im::test::random_rgba(size_t(w) * h, 71);
+  guide.px = frame.px;
+  const std::vector<uint8_t> mask = im::test::ellipse_mask(w, h, 30.5, 20.5, 12, 8, 255);
+  std::vector<uint8_t> covered(size_t(w) * h, 0);
+  for (int y = 4; y < 38; ++y)
+    for (int x = 6; x < 60; ++x) covered[size_t(y) * w + x] = 1;
+  // The guide differs from the frame by 40 levels on a ring 3 pixels wide
+  // round the ellipse and on a strip reaching the coverage's right edge; by
+  // 10 levels elsewhere.
+  const std::vector<uint8_t> ring = im::test::ellipse_mask(w, h, 30.5, 20.5, 15, 11, 255);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const size_t p = size_t(y) * w + x;
+      const bool strip = y >= 19 && y <= 21 && x >= 30;
+      const int d = (ring[p] || strip) ? 40 : 10;
+      for (int c = 0; c < 3; ++c) {
+        const int v = frame.px[p * 4 + c];
+        guide.px[p * 4 + c] = uint8_t(v + d <= 255 ? v + d : v - d);
+      }
+    }
+  const std::vector<uint8_t> omega = seamless_region(w, h, mask, covered);
+  for (int tol : {0, 9, 10, 39, 40, 255}) {
+    SCOPED_TRACE("tol " + std::to_string(tol));
+    const std::vector<uint8_t> grown = seamless_region_agree(frame, guide, omega, covered, tol);
+    auto mismatch = [&](size_t p) {
+      int m = 0;
+      for (int c = 0; c < 3; ++c) m = std::max(m, std::abs(int(frame.px[p * 4 + c]) - int(guide.px[p * 4 + c])));
+      return m;
+    };
+    size_t added = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const size_t p = size_t(y) * w + x;
+        if (omega[p]) {
+          ASSERT_TRUE(grown[p]);  // Omega only grows
+          continue;
+        }
+        if (grown[p]) {
+          ++added;
+          ASSERT_TRUE(covered[p]);
+          ASSERT_GT(mismatch(p), tol);
+          ASSERT_FALSE(x == 0 || y == 0 || x == w - 1 || y == h - 1);
+          continue;
+        }
+        // Just outside the grown region: agrees, uncovered or on the border.
+        bool next_to = false;
+        for (auto [dx, dy] : {std::pair{-1, 0}, {1, 0}, {0, -1}, {0, 1}}) {
+          const int u = x + dx, v = y + dy;
+          if (u >= 0 && v >= 0 && u < w && v < h && grown[size_t(v) * w + u]) next_to = true;
+        }
+        if (next_to)
+          ASSERT_TRUE(mismatch(p) <= tol || !covered[p] || x == 0 || y == 0 || x == w - 1 || y == h - 1)
+              << "(" << x << "," << y << ")";
+      }
+    if (tol >= 40) EXPECT_EQ(added, 0u);
+    if (tol >= 10 && tol < 40) {
+      // The ring and the strip joined (to the coverage's edge), nothing else.
+      EXPECT_GT(added, 100u);
+      EXPECT_TRUE(grown[size_t(20) * w + 58]);  // the strip's end, inside the coverage
+      EXPECT_FALSE(grown[size_t(5) * w + 8]);   // the 10-level corner stays out
+    }
+    if (tol < 10) {
+      // Everything covered and reachable joins.
+      size_t cov = 0;
+      for (int y = 1; y < h - 1; ++y)
+        for (int x = 1; x < w - 1; ++x) cov += covered[size_t(y) * w + x] != 0;
+      size_t in = 0;
+      for (uint8_t v : grown) in += v != 0;
+      EXPECT_EQ(in, cov);
+    }
+  }
+}

@@ -28,6 +28,7 @@
 #include "synth/dataset.h"
 #include "teeth/teeth.h"
 #include "pipeline/inputs.h"
+#include "pipeline/preview_job.h"
 #include "test_support.h"
 #include "tonguedb/schedule.h"
 #include "tonguedb/tongue_db.h"
@@ -361,7 +362,7 @@ TEST(PreviewCli, WritesEveryPerFrameImageAndTheJson) {
                                  " --size 320x180 --view 10,5",
                              t.path());
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* sub : {"colour", "mask", "ids", "depth", "mouth", "mouth-mask"})
+  for (const char* sub : {"colour", "mask", "ids", "depth", "mouth", "mouth-mask", "mouth-ids"})
     for (int k : {f, f + 1}) {
       char name[16];
       std::snprintf(name, sizeof name, "%04d.png", k);
@@ -381,6 +382,41 @@ TEST(PreviewCli, WritesEveryPerFrameImageAndTheJson) {
   EXPECT_GT(j["frames"][0]["mask_pixels"].get<int>(), 0);
   EXPECT_EQ(j["frames"][0]["to_db"].size(), 2u);
   EXPECT_FALSE(fs::exists(out.string() + ".partial-" + std::to_string(::getpid())));
+
+  // mouth-ids/ is cropped as mouth-mask/ is (nearest, the same map), so its
+  // ids 2-5 (the inner mouth) are exactly the mask's pixels; and `detail
+  // --ids` reads it for the colour breakdown (issue 14).
+  const std::vector<uint8_t> ids = im::pipeline::read_ids_image(out / "mouth-ids" / first, 241, 201);
+  const std::vector<uint8_t> mm = im::read_mask(out / "mouth-mask" / first, 241, 201);
+  size_t teeth = 0;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    ASSERT_EQ(mm[i] > 127, ids[i] >= 2 && ids[i] <= 5) << "pixel " << i;
+    teeth += ids[i] == 2 || ids[i] == 3;
+  }
+  EXPECT_GT(teeth, 50u);
+  const fs::path rep = t.path() / "detail.json";
+  r = im::test::run_cli("detail -q --input " + (out / "mouth" / first).string() + " --mask " +
+                            (out / "mouth-mask" / first).string() + " --ids " + (out / "mouth-ids" / first).string() +
+                            " --mouth-db " + (ds / "mouth-db").string() + " --out " + (t.path() / "d.png").string() +
+                            " --report " + rep.string() + " --detail-colour paper",
+                        t.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json d = nlohmann::json::parse(im::test::slurp(rep));
+  ASSERT_EQ(d["frames"].size(), 1u);
+  const nlohmann::json& fr = d["frames"][0];
+  EXPECT_EQ(fr["teeth_selection"], "ids");
+  EXPECT_EQ(fr["teeth_pixels"].get<size_t>(), teeth);
+  ASSERT_TRUE(fr.contains("breakdown"));
+  EXPECT_TRUE(fr["breakdown"]["boundary"].contains("tooth"));  // on the mask's edge the lips meet the teeth
+  EXPECT_EQ(d["options"]["poisson_agree"], -1);
+  // A picture that is not an id image is refused, naming the pixel.
+  r = im::test::run_cli("detail -q --input " + (out / "mouth" / first).string() + " --mask " +
+                            (out / "mouth-mask" / first).string() + " --ids " + (out / "mouth" / first).string() +
+                            " --mouth-db " + (ds / "mouth-db").string() + " --out " + (t.path() / "e.png").string(),
+                        t.path());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("pixel ("), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t.path() / "e.png"));
 }
 
 TEST(PreviewCli, MouthCropsFollowTheMouthDatabasesFrame) {

@@ -29,7 +29,7 @@ Runner setup_eval(CLI::App& app) {
   c->add_option("--out", a->out, "Output directory")->required();
   c->add_option("--max-targets", a->max_targets, "At most this many targets per person (0: all)")
       ->check(CLI::Range(0, 100000));
-  a->chain.add_to(c, "Approaches (1)-(3) without the Poisson seamless transition");
+  a->chain.add_to(c, "Approaches (1)-(3) without the Poisson seamless transition", "paper");
   c->add_flag("--cpu", a->cpu, "CPU references for crop, search, blend, Poisson and paste (the raster stays on Vulkan)");
   add_search_options(c, a->search, a->exhaustive);
   c->add_option("--device", a->device, "Vulkan device: name substring or index (see `innermouth devices`)");

@@ -44,7 +44,7 @@ Runner setup_restore(CLI::App& app) {
   c->add_option("--frames", a->frames, "Frames, OpenImageIO's sequence syntax (7, 10-59, 1-100x5, 3,7,20-30); default: all");
   c->add_option("--video", a->video, "Also encode the frames as H.264 MP4 at the input's frame rate, with its audio");
   c->add_flag("--no-detail", a->no_detail, "The raster composite only (no Detailization)");
-  a->chain.add_to(c);
+  a->chain.add_to(c, "Skip the Poisson seamless transition", "paper");
   c->add_flag("--cpu", a->cpu, "CPU references for crop, search, blend, Poisson and paste (the raster stays on Vulkan)");
   add_search_options(c, a->search, a->exhaustive);
   c->add_option("--device", a->device, "Vulkan device: name substring or index (see `innermouth devices`)");

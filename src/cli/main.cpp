@@ -23,7 +23,7 @@ using namespace im;
 namespace {
 
 struct DetailArgs {
-  std::string input, mask, db, out, nnf, before_after, device;
+  std::string input, mask, db, out, nnf, before_after, device, ids, report;
   bool cpu = false, quiet = false;
   std::string search = "auto";
   bool exhaustive = false;
@@ -72,6 +72,11 @@ int main(int argc, char** argv) {
   detail->add_option("--out", da.out, "Output image, or a directory when --input is one")->required();
   detail->add_option("--nnf", da.nnf, "Write the nearest-neighbour field as CSV (a directory of CSVs for a sequence)");
   detail->add_option("--before-after", da.before_after, "Also write input | output side by side (single image)");
+  detail->add_option("--ids", da.ids,
+                     "Object ids in the database frame (preview's mouth-ids/: a file, or a directory named like the "
+                     "frames): the teeth for the fidelity figures, and where the colour goes (docs/quality.md)");
+  detail->add_option("--report", da.report, "Write the per-frame figures (search, fidelity, with --ids the colour "
+                                            "breakdown) as JSON");
   da.chain.add_to(detail);
   detail->add_option("--device", da.device, "Vulkan device: name substring or index (see `innermouth devices`)");
   detail->add_flag("--cpu", da.cpu, "Use the CPU reference implementations instead of Vulkan");
@@ -128,6 +133,8 @@ int main(int argc, char** argv) {
       job.out = da.out;
       job.nnf = da.nnf;
       job.before_after = da.before_after;
+      job.ids = da.ids;
+      job.report = da.report;
       job.options = da.chain.options();
       job.cpu = da.cpu;
       job.search = cli::search_mode(da.search, da.exhaustive);

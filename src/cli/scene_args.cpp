@@ -70,31 +70,41 @@ void parse_size(const std::string& s, int& w, int& h) {
   if (w < 16 || h < 16 || w > 8192 || h > 8192) throw bad();
 }
 
-void DetailChoice::add_to(CLI::App* c, const std::string& seamless_help) {
+void DetailChoice::add_to(CLI::App* c, const std::string& seamless_help, const std::string& default_preset) {
+  preset = default_preset;
+  c->add_option("--detail-colour", preset,
+                "Detailization's behaviour: keep (the speaker's teeth kept: mean-shifted patches, the luminance-only "
+                "transition on a boundary band where frame and patches agree) or paper (the paper's: database "
+                "patches as found, per-channel transition on the mask's edge); docs/detail.md. The flags below "
+                "override it one by one")
+      ->check(CLI::IsMember({"keep", "paper"}))
+      ->capture_default_str();
   c->add_flag("--no-seamless", no_seamless, seamless_help);
   c->add_option("--poisson-colour", poisson_colour,
                 "The seamless transition's correction: rgb (per channel, the paper's) or luma (luminance only, "
-                "the chroma stays the blend's; docs/detail.md)")
-      ->check(CLI::IsMember({"rgb", "luma"}))
-      ->capture_default_str();
+                "the chroma stays the blend's); default: --detail-colour's")
+      ->check(CLI::IsMember({"rgb", "luma"}));
   c->add_option("--patch-colour", patch_colour,
                 "The blended patches' colour: database (as found, the paper's) or shifted (each moved to its query "
-                "patch's mean colour: the frame's colour with the database's detail; docs/detail.md)")
-      ->check(CLI::IsMember({"database", "shifted"}))
-      ->capture_default_str();
-  c->add_option("--poisson-band", poisson_band,
-                "Move the seamless transition's boundary off the mask's edge: grow (> 0) or shrink (< 0) the mask by "
-                "this many database-frame pixels first (docs/detail.md); 0 is the paper's")
-      ->check(CLI::Range(-8, 8))
-      ->capture_default_str();
+                "patch's mean colour: the frame's colour with the database's detail); default: --detail-colour's")
+      ->check(CLI::IsMember({"database", "shifted"}));
+  band_opt = c->add_option("--poisson-band", poisson_band,
+                           "Move the seamless transition's boundary off the mask's edge: grow (> 0) or shrink (< 0) "
+                           "the mask by this many database-frame pixels first; 0 is the paper's, 2 keep's")
+                 ->check(CLI::Range(-8, 8));
+  agree_opt = c->add_option("--poisson-agree", poisson_agree,
+                            "Then grow the transition's region past the mask until the frame and the patches agree "
+                            "within T levels (per channel) along its edge; -1 (off) is the paper's, 24 keep's")
+                  ->check(CLI::Range(-1, 255));
 }
 
 DetailOptions DetailChoice::options() const {
-  DetailOptions o;
+  DetailOptions o = preset == "paper" ? paper_detail_options() : keep_teeth_options();
   o.seamless = !no_seamless;
-  o.luma_poisson = poisson_colour == "luma";
-  o.shift_patches = patch_colour == "shifted";
-  o.poisson_band = poisson_band;
+  if (!poisson_colour.empty()) o.luma_poisson = poisson_colour == "luma";
+  if (!patch_colour.empty()) o.shift_patches = patch_colour == "shifted";
+  if (band_opt && band_opt->count() > 0) o.poisson_band = poisson_band;
+  if (agree_opt && agree_opt->count() > 0) o.poisson_agree = poisson_agree;
   return o;
 }
 

@@ -31,15 +31,21 @@ void parse_size(const std::string& s, int& w, int& h);
 // --search auto|pruned|exhaustive and --exhaustive (detail, render).
 void add_search_options(CLI::App* c, std::string& search, bool& exhaustive);
 // Detailization's options, as every command that runs it takes them:
+// --detail-colour keep|paper (the preset: detail/detail.h keep_teeth_options
+// or paper_detail_options; each command's default is given at add_to), then
 // --no-seamless, --poisson-colour rgb|luma, --patch-colour database|shifted,
-// --poisson-band K (detail/detail.h DetailOptions; the defaults are the
-// paper's).
+// --poisson-band K and --poisson-agree T, each overriding the preset when
+// given.
 struct DetailChoice {
+  std::string preset = "keep";
   bool no_seamless = false;
-  std::string poisson_colour = "rgb", patch_colour = "database";
-  int poisson_band = 0;
-  // `seamless_help`: the --no-seamless line (eval's differs).
-  void add_to(CLI::App* c, const std::string& seamless_help = "Skip the Poisson seamless transition");
+  std::string poisson_colour, patch_colour;  // empty: the preset's
+  int poisson_band = 0, poisson_agree = -1;
+  CLI::Option *band_opt = nullptr, *agree_opt = nullptr;
+  // `seamless_help`: the --no-seamless line (eval's differs); `preset`: the
+  // command's default behaviour ("keep" or "paper").
+  void add_to(CLI::App* c, const std::string& seamless_help = "Skip the Poisson seamless transition",
+              const std::string& preset = "keep");
   DetailOptions options() const;
 };
 // The mode they give (--exhaustive wins; UsageError for both with another mode).

@@ -64,6 +64,24 @@ Detailer::Detailer(vk::Context* ctx, const MouthDb& db, Backend backend, SearchM
   }
 }
 
+DetailOptions paper_detail_options() { return DetailOptions{}; }
+
+DetailOptions keep_teeth_options() {
+  DetailOptions o;
+  o.shift_patches = true;
+  o.luma_poisson = true;
+  o.poisson_band = 2;
+  o.poisson_agree = 24;
+  return o;
+}
+
+std::vector<uint8_t> detail_region(const Rgba8Image& frame, const Rgba8Image& guide, const std::vector<uint8_t>& mask,
+                                   const std::vector<uint8_t>& covered, const DetailOptions& opt) {
+  std::vector<uint8_t> omega = seamless_region_band(frame.width, frame.height, mask, covered, opt.poisson_band);
+  if (opt.poisson_agree >= 0) omega = seamless_region_agree(frame, guide, omega, covered, opt.poisson_agree);
+  return omega;
+}
+
 Detailer::~Detailer() = default;
 int Detailer::width() const { return impl_->W; }
 int Detailer::height() const { return impl_->H; }
@@ -117,7 +135,7 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
   Rgba8Image out = std::move(blended);
   if (opt.seamless) {
     t = Clock::now();
-    std::vector<uint8_t> omega = seamless_region_band(m.W, m.H, mask, covered, opt.poisson_band);
+    const std::vector<uint8_t> omega = detail_region(frame, out, mask, covered, opt);
     if (m.poisson) {
       VkPoissonStats ps;
       VkPoissonOptions po;

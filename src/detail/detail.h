@@ -39,7 +39,30 @@ struct DetailOptions {
   // the Poisson region is made (detail/poisson.h seamless_region_band). Only
   // the mask's pixels are pasted either way. 0: the paper's.
   int poisson_band = 0;
+  // Omega grown further to where the frame and the patches agree (issue 14):
+  // >= 0, the tolerance in levels (detail/poisson.h seamless_region_agree);
+  // -1: off (the paper's).
+  int poisson_agree = -1;
 };
+
+// The two behaviours the commands choose between (docs/detail.md, issue 14):
+// - paper_detail_options(): the paper's (DetailOptions{}): the database's
+//   patches as found, the per-channel transition on the mask's edge;
+// - keep_teeth_options(): the speaker's teeth kept: mean-shifted patches,
+//   the luminance-only transition, its boundary 2 pixels past the mask and
+//   then grown to where frame and patches agree within 24 levels. The
+//   default of `render`, `detail` and `demo` (rendered animation, where the
+//   raster shows the speaker's own teeth lit); `restore` and `eval` (real
+//   footage, Table 6) default to the paper's.
+DetailOptions paper_detail_options();
+DetailOptions keep_teeth_options();
+
+// The Poisson region the Detailer solves on for these options: the mask's
+// pixels covered by a patch (seamless_region), moved by poisson_band, grown
+// by poisson_agree (which reads the frame and the guide; the others read
+// the mask and the coverage only). w*h bytes, nonzero inside.
+std::vector<uint8_t> detail_region(const Rgba8Image& frame, const Rgba8Image& guide, const std::vector<uint8_t>& mask,
+                                   const std::vector<uint8_t>& covered, const DetailOptions& opt);
 
 struct DetailStats {
   size_t searched = 0;     // query patches searched

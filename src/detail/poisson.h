@@ -58,6 +58,17 @@ struct PoissonSolution {
 std::vector<uint8_t> seamless_region_band(int w, int h, const std::vector<uint8_t>& mask,
                                           const std::vector<uint8_t>& covered, int band);
 
+// Omega grown to where the frame and the patches agree (DetailOptions::
+// poisson_agree = tol >= 0): from `omega`, every pixel q not in it, covered,
+// not on the image's border, with a 4-neighbour in it and max over R, G, B of
+// |frame_q - guide_q| > tol joins it; repeated until every pixel just outside
+// agrees within tol, is uncovered (where the guide is the frame: mismatch 0)
+// or lies on the border. So the seam mismatch the Poisson step spreads is at
+// most tol, except on the border. Sizes as seamless_region.
+std::vector<uint8_t> seamless_region_agree(const Rgba8Image& frame, const Rgba8Image& guide,
+                                           const std::vector<uint8_t>& omega, const std::vector<uint8_t>& covered,
+                                           int tol);
+
 PoissonSolution poisson_solve_reference(const Rgba8Image& frame, const Rgba8Image& guide,
                                         const std::vector<uint8_t>& omega);
 

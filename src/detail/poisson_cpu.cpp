@@ -97,6 +97,40 @@ std::vector<uint8_t> seamless_region_band(int w, int h, const std::vector<uint8_
   return seamless_region(w, h, m, covered);
 }
 
+std::vector<uint8_t> seamless_region_agree(const Rgba8Image& frame, const Rgba8Image& guide,
+                                           const std::vector<uint8_t>& omega, const std::vector<uint8_t>& covered,
+                                           int tol) {
+  check_inputs("seamless_region_agree", frame, guide, omega);
+  const int w = frame.width, h = frame.height;
+  if (covered.size() != omega.size()) throw std::invalid_argument("seamless_region_agree: covered is not the frame's size");
+  std::vector<uint8_t> out = omega;
+  auto disagrees = [&](size_t p) {
+    for (int c = 0; c < 3; ++c)
+      if (std::abs(int(frame.px[p * 4 + c]) - int(guide.px[p * 4 + c])) > tol) return true;
+    return false;
+  };
+  // Breadth first from Omega's pixels; a pixel joins once.
+  std::vector<size_t> todo;
+  for (size_t p = 0; p < out.size(); ++p)
+    if (out[p]) todo.push_back(p);
+  while (!todo.empty()) {
+    std::vector<size_t> next;
+    for (const size_t p : todo) {
+      const int x = int(p % size_t(w)), y = int(p / size_t(w));
+      for (int k = 0; k < 4; ++k) {
+        const int u = x + kDx[k], v = y + kDy[k];
+        if (u < 1 || v < 1 || u > w - 2 || v > h - 2) continue;
+        const size_t q = size_t(v) * w + u;
+        if (out[q] || !covered[q] || !disagrees(q)) continue;
+        out[q] = 1;
+        next.push_back(q);
+      }
+    }
+    todo = std::move(next);
+  }
+  return out;
+}
+
 PoissonSolution poisson_solve_reference(const Rgba8Image& frame, const Rgba8Image& guide,
                                         const std::vector<uint8_t>& omega) {
   check_inputs("poisson_solve_reference", frame, guide, omega);

@@ -143,37 +143,37 @@ void run_demo(const DemoJob& job, const Say& say_line) {
   say(format("innermouth: %d frames rendered (%.2f fps on %s) in %s, video %s", rs.rendered, rs.fps, rs.device.c_str(),
              rj.out.c_str(), rj.video.c_str()));
 
-  // Fig. 10 for this speaker: raster | Detailization | + Poisson, the
-  // paper's behaviour (the default) and the colour-keeping variants
-  // (docs/detail.md: mean-shifted patches, the luminance-only Poisson
-  // correction), with the fidelity measures under each (issue 14).
+  // Fig. 10 for this speaker: raster | Detailization | + Poisson, keeping
+  // the speaker's teeth (the default, docs/detail.md) and the paper's way,
+  // with the fidelity measures under each (issue 14). The main render above
+  // is the default's full method.
   const std::vector<int> rows = widest_frames(dopt.out, job.compare_frames);
   std::string spec;
   for (int f : rows) spec += (spec.empty() ? "" : ",") + std::to_string(f);
-  auto variant = [&](const char* name, bool detail, bool seamless, bool shift) {
+  auto variant = [&](const char* name, bool detail, bool seamless, const DetailOptions& base) {
     RenderJob v = rj;
     v.out = dir / "compare" / name;
     v.detail = detail;
+    v.detail_options = base;
     v.detail_options.seamless = seamless;
-    v.detail_options.shift_patches = v.detail_options.luma_poisson = shift;
     v.frames = spec;
     v.video.clear();
     run_render(v);
     return v.out;
   };
-  const auto raster = variant("raster", false, true, false);
-  const auto noseam = variant("no-seamless", true, false, false);
-  const auto kept_noseam = variant("shifted-no-seamless", true, false, true);
-  const auto kept = variant("shifted-luma", true, true, true);
+  const auto raster = variant("raster", false, true, paper_detail_options());
+  const auto kept_noseam = variant("keep-no-seamless", true, false, keep_teeth_options());
+  const auto noseam = variant("paper-no-seamless", true, false, paper_detail_options());
+  const auto paper = variant("paper", true, true, paper_detail_options());
   write_image_atomic(dir / "compare.png",
-                     compare_sheet({{"the paper's blend and Poisson transition (the default)", {raster, noseam, rj.out}},
-                                    {"mean-shifted patches, luminance-only Poisson (--patch-colour shifted "
-                                     "--poisson-colour luma)",
-                                     {raster, kept_noseam, kept}}},
+                     compare_sheet({{"keeping the speaker's teeth (the default, --detail-colour keep)",
+                                     {raster, kept_noseam, rj.out}},
+                                    {"the paper's blend and Poisson transition (--detail-colour paper)",
+                                     {raster, noseam, paper}}},
                                    rows,
                                    {"raster (the speaker's teeth, lit)", "Detailization, no Poisson", "full method"}));
   say("innermouth: " + (dir / "compare.png").string() + ": frames " + spec +
-      " as the raster, after Detailization, and after the full method, the paper's way and keeping the teeth's colour");
+      " as the raster, after Detailization, and after the full method, keeping the teeth's colour and the paper's way");
 
   // Detailization of the real example (paper 6).
   DetailJob dj;

@@ -12,6 +12,8 @@
 #include "mouthdb/mouth_db.h"
 #include "pipeline/device.h"
 #include "pipeline/fidelity.h"
+#include "pipeline/preview_job.h"
+#include "pipeline/render_files.h"
 #include "vk/context.h"
 
 namespace im::pipeline {
@@ -63,8 +65,15 @@ void run_detail(const DetailJob& a, const Say& say) {
   tell(say, format("innermouth detail: %d database images %dx%d on %s (%.0f ms to load)", db.count(), db.width,
                    db.height, ctx ? ctx->device_name().c_str() : "CPU",
                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()));
-  std::vector<uint8_t> shared_mask;
+  std::vector<uint8_t> shared_mask, shared_ids;
   if (!mask_dir) shared_mask = read_mask(a.mask, db.width, db.height);
+  const bool ids_dir = !a.ids.empty() && fs::is_directory(a.ids, ec);
+  if (!a.ids.empty() && !ids_dir) {
+    if (!fs::exists(a.ids, ec)) throw InputError(where(a.ids, "", "no such file or directory (--ids)"));
+    if (sequence) throw UsageError("--ids: a sequence needs a directory of id images named like the frames");
+    shared_ids = read_ids_image(a.ids, db.width, db.height);
+  }
+  nlohmann::ordered_json report = nlohmann::ordered_json::array();
   if (sequence) fs::create_directories(a.out, ec);
   if (sequence && !a.nnf.empty()) fs::create_directories(a.nnf, ec);
 
@@ -79,6 +88,9 @@ void run_detail(const DetailJob& a, const Say& say) {
                                  std::to_string(frame.height)));
     const std::vector<uint8_t> mask =
         mask_dir ? read_mask(a.mask / f.filename(), db.width, db.height) : shared_mask;
+    // With --ids, the teeth are the ids' (2-3 in the mask); read before anything is written.
+    std::vector<uint8_t> ids;
+    if (!a.ids.empty()) ids = ids_dir ? read_ids_image(a.ids / (f.stem().string() + ".png"), db.width, db.height) : shared_ids;
     std::vector<NnfEntry> nnf;
     DetailStats st;
     const Rgba8Image out = det.run(frame, mask, opt, &nnf, &st);
@@ -92,12 +104,67 @@ void run_detail(const DetailJob& a, const Say& say) {
                      st.gpu_ms, out_path.c_str()));
     // Fidelity to the input's own teeth (pipeline/fidelity.h; a real frame
     // has no object ids: its bright, unsaturated mask pixels count as teeth).
-    const std::vector<uint8_t> teeth = bright_teeth(frame, mask);
+    std::vector<uint8_t> teeth;
+    if (ids.empty()) {
+      teeth = bright_teeth(frame, mask);
+    } else {
+      teeth.assign(ids.size(), 0);
+      for (size_t k = 0; k < ids.size(); ++k) teeth[k] = (ids[k] == 2 || ids[k] == 3) && mask[k] > 127 ? 255 : 0;
+    }
     const Fidelity fd = fidelity_over(frame, out, teeth, mask);
     if (fd.output.pixels > 0)
       tell(say, format("[%zu/%zu] %s: teeth (%lld px): dE76 %.1f, dL* %+.1f, da* %+.1f; seam x%.2f", i + 1,
                        frames.size(), f.filename().c_str(), (long long)fd.output.pixels, fd.de_raster, fd.dl_raster,
                        fd.da_raster, fd.seam_ratio));
+    nlohmann::ordered_json fj = {{"input", f.string()},
+                                 {"output", out_path.string()},
+                                 {"searched", st.searched},
+                                 {"teeth_pixels", fd.output.pixels},
+                                 {"teeth_selection", ids.empty() ? "bright" : "ids"}};
+    if (fd.output.pixels > 0) {
+      fj["teeth_lab"] = {fd.output.L, fd.output.a, fd.output.b};
+      fj["teeth_lab_input"] = {fd.raster.L, fd.raster.a, fd.raster.b};
+      fj["teeth_de"] = fd.de_raster;
+      fj["teeth_dl"] = fd.dl_raster;
+      fj["teeth_da"] = fd.da_raster;
+    }
+    fj["seam_ratio"] = fd.seam_ratio;
+    if (!ids.empty() && fd.output.pixels > 0) {
+      const ColourBreakdown cb = colour_breakdown(frame, mask, ids, view(db), nnf, out, opt);
+      auto lab = [](const LabMean& m) { return nlohmann::ordered_json::array({m.L, m.a, m.b}); };
+      nlohmann::ordered_json bj = {{"raster", lab(cb.raster)}, {"choice", lab(cb.choice)}, {"blend", lab(cb.blend)},
+                                   {"output", lab(cb.output)},
+                                   {"poisson_cpu", {cb.poisson_dl, cb.poisson_da, cb.poisson_db}}};
+      nlohmann::ordered_json parts = nlohmann::ordered_json::object();
+      std::string line;
+      for (int c = 0; c < 4; ++c) {
+        const BoundaryPart& p = cb.boundary[c];
+        if (p.pixels == 0) continue;
+        parts[ColourBreakdown::kClassNames[c]] = {{"pixels", p.pixels},
+                                                  {"frame", lab(p.frame)},
+                                                  {"guide", lab(p.guide)},
+                                                  {"teeth_shift", {p.teeth_dl, p.teeth_da, p.teeth_db}}};
+        line += format("; %s %lld px: f*-g dL* %+.1f da* %+.1f -> teeth dL* %+.1f da* %+.1f",
+                       ColourBreakdown::kClassNames[c], (long long)p.pixels, p.frame.L - p.guide.L,
+                       p.frame.a - p.guide.a, p.teeth_dl, p.teeth_da);
+      }
+      bj["boundary"] = parts;
+      fj["breakdown"] = bj;
+      tell(say, format("[%zu/%zu] %s: teeth L*/a*: raster %.1f/%+.1f, patch choice %.1f/%+.1f, blend %.1f/%+.1f, "
+                       "output %.1f/%+.1f",
+                       i + 1, frames.size(), f.filename().c_str(), cb.raster.L, cb.raster.a, cb.choice.L, cb.choice.a,
+                       cb.blend.L, cb.blend.a, cb.output.L, cb.output.a));
+      if (!line.empty()) tell(say, format("[%zu/%zu] %s: boundary%s", i + 1, frames.size(), f.filename().c_str(), line.c_str()));
+    }
+    report.push_back(fj);
+  }
+  if (!a.report.empty()) {
+    nlohmann::ordered_json j = {{"tool", "innermouth detail"},
+                                {"mouth_db", a.mouth_db.string()},
+                                {"backend", a.cpu ? "cpu" : "vulkan"},
+                                {"options", detail_options_json(opt)},
+                                {"frames", report}};
+    write_text_atomic(a.report, j.dump(1) + "\n");
   }
   if (ctx) check_validation(*ctx);
 }

@@ -18,7 +18,13 @@ struct DetailJob {
   std::filesystem::path mouth_db, out;
   std::filesystem::path nnf;           // optional: method.md's CSV (a directory of CSVs for a sequence)
   std::filesystem::path before_after;  // optional, single image: input | output side by side
-  DetailOptions options;  // the Poisson transition and the colour variants
+  // optional: object ids in the database frame (preview's mouth-ids/, one
+  // file or a directory named like the frames): the teeth are then ids 2-3
+  // (else the bright, unsaturated mask pixels) and each frame's colour
+  // breakdown (pipeline/fidelity.h colour_breakdown) is computed.
+  std::filesystem::path ids;
+  std::filesystem::path report;  // optional: per-frame figures as JSON
+  DetailOptions options = keep_teeth_options();  // the Poisson transition and the colour variants (issue 14)
   bool cpu = false;  // the CPU references instead of Vulkan
   SearchMode search = SearchMode::Auto;  // the exact search (detail/search_policy.h)
   std::string device;

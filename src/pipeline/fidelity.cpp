@@ -6,6 +6,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "detail/blend.h"
+#include "detail/poisson.h"
 
 namespace im::pipeline {
 
@@ -143,6 +145,107 @@ LabMean teeth_photo_lab(const teeth::TeethExtraction& ex) {
     sum.pixels += m.pixels;
   }
   return sum;
+}
+
+namespace {
+
+// Each pixel from one selected patch, the one whose centre is nearest
+// (ColourBreakdown::choice).
+Rgba8Image patch_choice(const Rgba8Image& query, const MouthDbView& db, const std::vector<NnfEntry>& nnf, bool shift) {
+  const int W = query.width;
+  Rgba8Image out = query;
+  std::vector<int> best(size_t(W) * query.height, 1 << 30);
+  for (const NnfEntry& e : nnf) {
+    const uint8_t* src = db.image(e.image);
+    int64_t dq[3] = {0, 0, 0};
+    if (shift)
+      for (int j = 0; j < kPatch; ++j)
+        for (int i = 0; i < kPatch; ++i)
+          for (int c = 0; c < 3; ++c)
+            dq[c] += int64_t(query.at(kStride * e.col + i, kStride * e.row + j)[c]) -
+                     int64_t(src[(size_t(kStride * e.src_row + j) * W + kStride * e.src_col + i) * 4 + c]);
+    for (int j = 0; j < kPatch; ++j)
+      for (int i = 0; i < kPatch; ++i) {
+        const int x = kStride * e.col + i, y = kStride * e.row + j;
+        const int d = (2 * i - 5) * (2 * i - 5) + (2 * j - 5) * (2 * j - 5);  // 4 x squared distance to the centre
+        const size_t p = size_t(y) * W + x;
+        if (d >= best[p]) continue;
+        best[p] = d;
+        const uint8_t* s = src + (size_t(kStride * e.src_row + j) * W + kStride * e.src_col + i) * 4;
+        for (int c = 0; c < 3; ++c) {
+          const double v = double(s[c]) + double(dq[c]) / 36.0;
+          out.px[p * 4 + c] = uint8_t(std::clamp(std::lround(v), 0L, 255L));
+        }
+      }
+  }
+  return out;
+}
+
+}  // namespace
+
+ColourBreakdown colour_breakdown(const Rgba8Image& query, const std::vector<uint8_t>& mask,
+                                 const std::vector<uint8_t>& ids, const MouthDbView& db,
+                                 const std::vector<NnfEntry>& nnf, const Rgba8Image& output, const DetailOptions& opt) {
+  const int W = query.width, H = query.height;
+  const size_t n = size_t(W) * H;
+  if (mask.size() != n || ids.size() != n || output.width != W || output.height != H || db.width != W ||
+      db.height != H)
+    throw InputError("colour_breakdown: the query, mask, ids, output and database differ in size");
+  std::vector<uint8_t> teeth(n, 0);
+  for (size_t i = 0; i < n; ++i) teeth[i] = (ids[i] == 2 || ids[i] == 3) && mask[i] > 127 ? 255 : 0;
+  ColourBreakdown b;
+  std::vector<uint8_t> covered;
+  const Rgba8Image blend = blend_patches_cpu(query, db, nnf, &covered, opt.shift_patches);
+  b.raster = mean_lab(query, &teeth);
+  b.choice = mean_lab(patch_choice(query, db, nnf, opt.shift_patches), &teeth);
+  b.blend = mean_lab(blend, &teeth);
+  b.output = mean_lab(output, &teeth);
+  if (!opt.seamless || b.raster.pixels == 0) return b;
+
+  const std::vector<uint8_t> omega = detail_region(query, blend, mask, covered, opt);
+  // The boundary pixels and their classes (0 tooth, 1 tongue, 2 wall, 3 other).
+  std::vector<int8_t> cls(n, -1);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t q = size_t(y) * W + x;
+      if (omega[q]) continue;
+      int best = -1;
+      const int dx[4] = {-1, 1, 0, 0}, dy[4] = {0, 0, -1, 1};
+      for (int k = 0; k < 4; ++k) {
+        const int u = x + dx[k], v = y + dy[k];
+        if (u < 0 || v < 0 || u >= W || v >= H || !omega[size_t(v) * W + u]) continue;
+        const uint8_t id = ids[size_t(v) * W + u];
+        const int c = (id == 2 || id == 3) ? 0 : id == 4 ? 1 : id == 5 ? 2 : 3;
+        if (best < 0 || c < best) best = c;
+      }
+      cls[q] = int8_t(best);
+    }
+  auto compose = [&](const Rgba8Image& frame) {
+    const PoissonSolution sol = poisson_solve_reference(frame, blend, omega);
+    return opt.luma_poisson ? poisson_luma_to_image(sol, frame, blend, omega) : poisson_to_image(sol, frame);
+  };
+  const LabMean all = mean_lab(compose(query), &teeth);
+  b.poisson_dl = all.L - b.blend.L;
+  b.poisson_da = all.a - b.blend.a;
+  b.poisson_db = all.b - b.blend.b;
+  for (int c = 0; c < 4; ++c) {
+    BoundaryPart& part = b.boundary[c];
+    std::vector<uint8_t> sel(n, 0);
+    Rgba8Image frame = query;
+    for (size_t q = 0; q < n; ++q) {
+      if (cls[q] == c) sel[q] = 255;
+      else if (cls[q] >= 0) std::copy_n(&blend.px[q * 4], 3, &frame.px[q * 4]);  // no mismatch there
+    }
+    part.frame = mean_lab(query, &sel);
+    part.guide = mean_lab(blend, &sel);
+    part.pixels = part.frame.pixels;
+    if (part.pixels == 0) continue;
+    const LabMean m = mean_lab(compose(frame), &teeth);
+    part.teeth_dl = m.L - b.blend.L;
+    part.teeth_da = m.a - b.blend.a;
+    part.teeth_db = m.b - b.blend.b;
+  }
+  return b;
 }
 
 }  // namespace im::pipeline

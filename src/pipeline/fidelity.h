@@ -21,6 +21,9 @@
 #include <vector>
 
 #include "core/image.h"
+#include "detail/detail.h"
+#include "detail/grid.h"
+#include "mouthdb/mouth_db.h"
 #include "teeth/teeth.h"
 
 namespace im::pipeline {
@@ -67,5 +70,46 @@ std::vector<uint8_t> bright_teeth(const Rgba8Image& img, const std::vector<uint8
 // The teeth photo's mean Lab over its extracted tooth pixels (both rows'
 // textures, alpha >= 128).
 LabMean teeth_photo_lab(const teeth::TeethExtraction& ex);
+
+// Where the colour goes (issue 14 point 2), in the database's frame, over
+// the tooth pixels (`ids` 2 or 3 inside the mask):
+// - raster: the query (the raster's crop) itself;
+// - choice: each pixel taken from ONE selected patch, the one whose centre is
+//   nearest (ties: the first in the field's order), shifted as the blend
+//   shifts it (DetailOptions::shift_patches): what the patch choice alone
+//   gives, before any blending;
+// - blend: blend_patches_cpu (the Detailization output without Poisson);
+// - output: the caller's final image (`output`).
+// choice - raster is the patch choice's share, blend - choice the blend's,
+// output - blend the Poisson step's.
+// The boundary: the pixels q outside Omega (the region the Detailer solves
+// on, detail/poisson.h seamless_region_band) with a 4-neighbour inside it,
+// each given the class of its inside neighbours (tooth before tongue before
+// wall; "other" when none is one of those, e.g. a grown band's face pixels).
+// Per class: the mean Lab of the frame f* and of the guide g over its q (the
+// mismatch h_q = f*_q - g_q the Poisson step spreads), and the class's own
+// part of the Poisson step on the teeth: the solve (CPU reference) with only
+// this class's boundary mismatch kept (the others' q set to g), its teeth's
+// mean Lab minus the blend's. The solve is linear in the boundary values, so
+// the parts add up to the whole step (up to Lab's non-linearity and 8-bit
+// rounding).
+struct BoundaryPart {
+  int64_t pixels = 0;
+  LabMean frame, guide;        // over the class's boundary pixels q
+  double teeth_dl = 0, teeth_da = 0, teeth_db = 0;  // its part of the Poisson step on the teeth
+};
+struct ColourBreakdown {
+  LabMean raster, choice, blend, output;  // over the tooth pixels
+  // The whole Poisson step as the CPU reference makes it (all classes), on the teeth.
+  double poisson_dl = 0, poisson_da = 0, poisson_db = 0;
+  static constexpr const char* kClassNames[4] = {"tooth", "tongue", "wall", "other"};
+  BoundaryPart boundary[4];
+};
+// `query`, `mask` (> 127 inside), `ids` (object ids, preview/scene.h, one
+// byte a pixel), `nnf` (the frame's field) and `output`: the database's
+// size. With opt.seamless false the boundary parts are left empty.
+ColourBreakdown colour_breakdown(const Rgba8Image& query, const std::vector<uint8_t>& mask,
+                                 const std::vector<uint8_t>& ids, const MouthDbView& db,
+                                 const std::vector<NnfEntry>& nnf, const Rgba8Image& output, const DetailOptions& opt);
 
 }  // namespace im::pipeline

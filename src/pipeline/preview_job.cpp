@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "composite/mouth_align.h"
+#include "core/error.h"
 #include "core/frame_range.h"
 #include "core/staged_dir.h"
 #include "pipeline/device.h"
@@ -61,19 +62,49 @@ nlohmann::ordered_json frame_json(const preview::SceneFrame& sf, const std::stri
 
 }  // namespace
 
-Rgba8Image ids_image(const raster::Frame& f) {
-  static const uint8_t pal[6][3] = {{0, 0, 0}, {110, 110, 110}, {255, 255, 255}, {120, 190, 255}, {230, 40, 40},
-                                    {140, 80, 30}};
-  Rgba8Image img(f.width, f.height);
-  for (size_t i = 0; i < f.ids.size(); ++i) {
-    const uint32_t id = f.ids[i] < 6 ? f.ids[i] : 0;
+namespace {
+constexpr uint8_t kIdPalette[6][3] = {{0, 0, 0},       {110, 110, 110}, {255, 255, 255},
+                                      {120, 190, 255}, {230, 40, 40},   {140, 80, 30}};
+}  // namespace
+
+Rgba8Image ids_palette_image(const std::vector<uint8_t>& ids, int width, int height) {
+  Rgba8Image img(width, height);
+  for (size_t i = 0; i < ids.size() && i < size_t(width) * height; ++i) {
+    const uint32_t id = ids[i] < 6 ? ids[i] : 0;
     uint8_t* p = img.px.data() + i * 4;
-    p[0] = pal[id][0];
-    p[1] = pal[id][1];
-    p[2] = pal[id][2];
+    p[0] = kIdPalette[id][0];
+    p[1] = kIdPalette[id][1];
+    p[2] = kIdPalette[id][2];
     p[3] = 255;
   }
   return img;
+}
+
+Rgba8Image ids_image(const raster::Frame& f) {
+  std::vector<uint8_t> ids(f.ids.size());
+  for (size_t i = 0; i < f.ids.size(); ++i) ids[i] = f.ids[i] < 6 ? uint8_t(f.ids[i]) : 0;
+  return ids_palette_image(ids, f.width, f.height);
+}
+
+std::vector<uint8_t> read_ids_image(const std::filesystem::path& path, int width, int height) {
+  const Rgba8Image img = read_image(path);
+  if (img.width != width || img.height != height)
+    throw InputError(where(path.string(), "size",
+                           "expected " + std::to_string(width) + "x" + std::to_string(height) + ", got " +
+                               std::to_string(img.width) + "x" + std::to_string(img.height)));
+  std::vector<uint8_t> ids(size_t(width) * height);
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const uint8_t* p = &img.px[i * 4];
+    int id = -1;
+    for (int k = 0; k < 6 && id < 0; ++k)
+      if (p[0] == kIdPalette[k][0] && p[1] == kIdPalette[k][1] && p[2] == kIdPalette[k][2]) id = k;
+    if (id < 0)
+      throw InputError(where(path.string(), "pixel (" + std::to_string(i % size_t(width)) + "," +
+                                                std::to_string(i / size_t(width)) + ")",
+                             "not a colour of the object-id palette (docs/formats.md)"));
+    ids[i] = uint8_t(id);
+  }
+  return ids;
 }
 
 std::vector<uint16_t> depth16(const std::vector<float>& depth) {
@@ -99,7 +130,8 @@ void run_preview(const PreviewJob& job, const Say& say) {
 
   write_teeth_outputs(out / "teeth", in->teeth_in, ex, in->teeth, job.inputs.teeth.filename().string(),
                       /*with_gltf=*/false);
-  for (const char* sub : {"colour", "mask", "ids", "depth", "mouth", "mouth-mask"}) fs::create_directories(out / sub);
+  for (const char* sub : {"colour", "mask", "ids", "depth", "mouth", "mouth-mask", "mouth-ids"})
+    fs::create_directories(out / sub);
 
   nlohmann::ordered_json fj = frames_json(job, *in, ctx, scene);
   nlohmann::ordered_json entries = nlohmann::ordered_json::array();
@@ -117,6 +149,13 @@ void run_preview(const PreviewJob& job, const Say& say) {
     write_image_atomic(out / "mouth" / name, composite::crop_to_db(sf.raster.colour, sf.align));
     const std::vector<uint8_t> mm = composite::crop_mask_to_db(sf.mask, job.width, job.height, sf.align);
     write_grey_atomic(out / "mouth-mask" / name, sf.align.db_width, sf.align.db_height, mm.data());
+    {
+      std::vector<uint8_t> ids8(sf.raster.ids.size());
+      for (size_t i = 0; i < ids8.size(); ++i) ids8[i] = sf.raster.ids[i] < 6 ? uint8_t(sf.raster.ids[i]) : 0;
+      write_image_atomic(out / "mouth-ids" / name,
+                         ids_palette_image(composite::crop_mask_to_db(ids8, job.width, job.height, sf.align),
+                                           sf.align.db_width, sf.align.db_height));
+    }
     const std::string tongue = sf.tongue_image >= 0 ? tongue_image_file(in->tongue_db, sf.tongue_image) : "";
     entries.push_back(frame_json(sf, name, tongue));
     gpu_total += std::max(0.0, sf.raster.gpu_ms);

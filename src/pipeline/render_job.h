@@ -48,7 +48,9 @@ struct RenderJob {
   preview::View view;
   int width = 1280, height = 720;
   bool detail = true;    // false: the raster's frames (no Detailization, no paste)
-  DetailOptions detail_options;  // the Poisson transition and the colour variants (detail/detail.h)
+  // The Poisson transition and the colour variants (detail/detail.h); the
+  // default keeps the speaker's teeth (keep_teeth_options, issue 14).
+  DetailOptions detail_options = keep_teeth_options();
   FrameFormat format = FrameFormat::Png;
   std::filesystem::path video;  // empty: no video
   bool cpu = false;  // the CPU references for crop, search, blend, Poisson and paste (the raster stays on Vulkan)

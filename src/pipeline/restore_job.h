@@ -82,7 +82,9 @@ std::vector<uint8_t> inner_lip_mask(const std::vector<glm::vec2>& lm, int width,
 
 struct RestoreOptions {
   bool detail = true;
-  DetailOptions chain;  // Detailization's options (detail/detail.h), when `detail`
+  // Detailization's options (detail/detail.h), when `detail`; the paper's by
+  // default: on real photos its transition scores best (Table 6, docs/quality.md).
+  DetailOptions chain = paper_detail_options();
   int min_mouth_pixels = 30;  // a shut mouth: passed through
 };
 
