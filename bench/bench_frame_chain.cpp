@@ -134,7 +134,7 @@ void bench_frame_chain(const Options& opt, nlohmann::json& results, int width, i
       const char* name;
       DetailOptions o;
     };
-    std::vector<Variant> vars(5);
+    std::vector<Variant> vars(6);
     vars[0].name = "paper";
     vars[1].name = "shifted patches + luma Poisson";
     vars[1].o.shift_patches = vars[1].o.luma_poisson = true;
@@ -145,6 +145,9 @@ void bench_frame_chain(const Options& opt, nlohmann::json& results, int width, i
     vars[3].o.seamless = false;
     vars[4].name = "keep (the default)";
     vars[4].o = keep_teeth_options();
+    vars[5].name = "keep + mean-removed search";
+    vars[5].o = keep_teeth_options();
+    vars[5].o.mean_removed_search = true;
     std::vector<std::vector<double>> vw(vars.size());
     for (const Variant& v : vars) chain.run(frames[0].raster.colour, frames[0].mask, frames[0].align, v.o);
     for (int rep = 0; rep < opt.reps; ++rep)

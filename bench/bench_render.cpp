@@ -189,7 +189,18 @@ void bench_render(const Options& opt, nlohmann::json& results, const std::string
     std::printf("  search: default (auto; %d of %d frames pruned) %.2f frames/s, --exhaustive %.2f frames/s (%.2fx); "
                 "peak RSS %.0f MB with --exhaustive\n",
                 pruned_frames, n, n / loop_s, brute_fps, (n / loop_s) / brute_fps, x.max_rss_mb);
+    // Fidelity to the speaker's teeth (issue 14; render.json's medians, docs/quality.md).
+    nlohmann::json fid = fj.contains("fidelity") ? fj["fidelity"] : nlohmann::json(nullptr);
+    if (fid.is_object() && fid.value("frames_with_teeth", 0) > 0)
+      std::printf("  teeth (%d frames; patches %s, transition %s, band %d, agree %d): Delta E76 %.1f to the raster, "
+                  "L* %+.1f, a* %+.1f; seam x%.2f\n",
+                  fid["frames_with_teeth"].get<int>(), fj["options"].value("patch_colour", "?").c_str(),
+                  fj["options"].value("poisson_colour", "?").c_str(), fj["options"].value("poisson_band", 0),
+                  fj["options"].value("poisson_agree", -1),
+                  fid["median_de76_raster"].get<double>(), fid["median_dl_raster"].get<double>(),
+                  fid["median_da_raster"].get<double>(), fid["median_seam_ratio"].get<double>());
     results.push_back({{"bench", "render"},
+                       {"fidelity", fid},
                        {"size", size},
                        {"N", N},
                        {"frames", n},

@@ -89,16 +89,21 @@ pipeline::FrameChain::Result expect_same(pipeline::FrameChain& chain, HostChain&
                                          const std::vector<uint8_t>& mask, const composite::MouthAlign& a,
                                          bool seamless, const std::string& what, int variant = 0) {
   // Issue 14's variants: 1 shifted patches, luma, band 2; 2 the same with
-  // the agreement band instead (Omega from the pixels: one more submit).
+  // the agreement band instead (Omega from the pixels: one more submit); 3
+  // the default (keep) with the mean-removed search.
   const bool keep_colour = variant != 0;
   SCOPED_TRACE(what + (seamless ? " seamless" : " no seamless") +
-               (variant == 1 ? " shifted patches, luma, band 2" : variant == 2 ? " shifted patches, luma, agree 16" : ""));
+               (variant == 1   ? " shifted patches, luma, band 2"
+                : variant == 2 ? " shifted patches, luma, agree 16"
+                : variant == 3 ? " keep + mean-removed search"
+                               : ""));
   DetailOptions opt;
   opt.seamless = seamless;
   opt.shift_patches = opt.luma_poisson = keep_colour;
   if (variant == 1) opt.poisson_band = 2;
   if (variant == 2) opt.poisson_agree = 16;
-  const int agree_reads = seamless && variant == 2 ? 1 : 0;  // the submit that reads the crop and the blend back
+  if (variant == 3) opt = keep_teeth_options(), opt.seamless = seamless, opt.mean_removed_search = true;
+  const int agree_reads = seamless && (variant == 2 || variant == 3) ? 1 : 0;  // the submit that reads the crop and the blend back
   const HostChain::Result want = host.run(raster, mask, a, opt);
   // The host chain's stages are the references (the MouthWarp tests check
   // more): the crop and its mask.
@@ -266,7 +271,7 @@ TEST_F(FrameChain, SameBytesOnNoiseOfAwkwardSizes) {
     for (size_t i = 0; i < mask.size(); ++i)
       if (n[i] < 20) mask[i] = mask[i] ? 127 : 128;
     for (bool seamless : {true, false})
-      for (int variant : {0, 1, 2})
+      for (int variant : {0, 1, 2, 3})
         expect_same(chain, host, raster, mask, a, seamless,
                     std::to_string(c.fw) + "x" + std::to_string(c.fh) + " db " + std::to_string(c.dw) + "x" +
                         std::to_string(c.dh),

@@ -252,3 +252,113 @@ TEST_F(VkPatchSearchTest, ShiftedBlendEqualsCpuReferenceAndTakesTheQuerysColour)
 
 }  // namespace
 }  // namespace im
+
+namespace im {
+namespace {
+
+// The search in a colour-normalised space (issue 14, mean_removed_search):
+// the naive loops, the multi-threaded CPU search and the Vulkan kernel agree
+// bit for bit (ties included), at an awkward size with every patch, and at
+// the full 241 x 201 frame. A database image that is the query plus a
+// constant colour is a perfect match (cost 0) there, where the plain SSD
+// prefers the query's noisy twin.
+std::vector<uint8_t> offset_copy(const std::vector<uint8_t>& img, int dr, int dg, int db) {
+  std::vector<uint8_t> o = img;
+  for (size_t i = 0; i < o.size(); i += 4) {
+    const int d[3] = {dr, dg, db};
+    for (int c = 0; c < 3; ++c) o[i + c] = uint8_t(std::clamp(int(o[i + c]) + d[c], 0, 255));
+  }
+  return o;
+}
+
+TEST(MeanRemovedSearch, ThreadedEqualsNaiveAndFindsAColourShiftedCopy) {
+  const int W = 47, H = 38, N = 9;
+  auto q = noise(size_t(W) * H * 4, 31);
+  for (size_t i = 0; i < q.size(); ++i) q[i] = uint8_t(40 + q[i] % 160);  // room for an offset
+  auto db = noise(size_t(N) * W * H * 4, 32);
+  const size_t img = size_t(W) * H * 4;
+  const auto shifted = offset_copy(q, 30, -25, 12);
+  std::copy(shifted.begin(), shifted.end(), db.begin() + std::ptrdiff_t(5 * img));  // image 5: q + colour
+  std::copy(shifted.begin(), shifted.end(), db.begin() + std::ptrdiff_t(7 * img));  // image 7: the same (a tie)
+  const auto jitter = noise(img, 33);
+  for (size_t i = 0; i < img; ++i) db[2 * img + i] = uint8_t(int(q[i]) + int(jitter[i] % 7) - 3);  // image 2: q + noise
+  MouthDbView v{W, H, N, db.data()};
+  const auto queries = all_patches(Grid::for_size(W, H));
+  const auto want = patch_search_mean_removed_naive(v, q.data(), queries);
+  for (int threads : {1, 2, 3}) expect_same(patch_search_mean_removed(v, q.data(), queries, threads), want);
+  for (const NnfEntry& e : want) {
+    EXPECT_EQ(e.cost, 0u);
+    EXPECT_EQ(e.image, 5);
+    EXPECT_EQ(e.src_col, e.col);
+    EXPECT_EQ(e.src_row, e.row);
+  }
+  // The definition, checked on one candidate against a hand computation:
+  // cost = 36 |(q - mean q) - (d - mean d)|^2.
+  const NnfEntry& e = want[7];
+  double sq[3] = {0, 0, 0}, sd[3] = {0, 0, 0};
+  for (int y = 0; y < 6; ++y)
+    for (int x = 0; x < 6; ++x)
+      for (int c = 0; c < 3; ++c) {
+        sq[c] += q[(size_t(3 * e.row + y) * W + 3 * e.col + x) * 4 + c];
+        sd[c] += db[(size_t(3 * e.row + y) * W + 3 * e.col + x) * 4 + c];  // image 0
+      }
+  double ssd = 0;
+  for (int y = 0; y < 6; ++y)
+    for (int x = 0; x < 6; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const double a = q[(size_t(3 * e.row + y) * W + 3 * e.col + x) * 4 + c] - sq[c] / 36;
+        const double b = db[(size_t(3 * e.row + y) * W + 3 * e.col + x) * 4 + c] - sd[c] / 36;
+        ssd += (a - b) * (a - b);
+      }
+  EXPECT_NEAR(double(mean_removed_cost(q.data(), db.data(), W, 3 * e.col, 3 * e.row, 3 * e.col, 3 * e.row)), 36 * ssd,
+              1e-6 * 36 * ssd);
+  // The plain SSD prefers the noisy twin to the colour-shifted copy.
+  for (const NnfEntry& p : patch_search_naive(v, q.data(), queries)) EXPECT_EQ(p.image, 2);
+}
+
+TEST_F(VkPatchSearchTest, MeanRemovedEqualsCpuAtAwkwardAndFullSize) {
+  {
+    const int W = 37, H = 29, N = 13;
+    auto db = noise(size_t(N) * W * H * 4, 41);
+    auto q = noise(size_t(W) * H * 4, 42);
+    // Flat and near-flat images: many exact ties (every flat patch has cost
+    // 36 |q - mean q|^2 against any flat candidate).
+    for (int i : {3, 4}) std::fill_n(db.begin() + std::ptrdiff_t(size_t(i) * W * H * 4), size_t(W) * H * 4, uint8_t(i * 50));
+    MouthDbView v{W, H, N, db.data()};
+    const auto queries = all_patches(Grid::for_size(W, H));
+    for (int ips : {1, 4}) {
+      VkPatchSearch s(ctx(), v, ips);
+      s.set_mean_removed(true);
+      expect_same(s.search(q.data(), queries), patch_search_mean_removed_naive(v, q.data(), queries));
+      s.set_mean_removed(false);  // and back to the plain SSD
+      expect_same(s.search(q.data(), queries), patch_search_naive(v, q.data(), queries));
+    }
+  }
+  const int W = 241, H = 201, N = 300;
+  auto db = noise(size_t(N) * W * H * 4, 43);
+  auto q = noise(size_t(W) * H * 4, 44);
+  for (size_t i = 0; i < q.size(); ++i) q[i] = uint8_t(30 + q[i] % 190);
+  const auto shifted = offset_copy(q, -20, 15, 25);
+  std::copy(shifted.begin() + std::ptrdiff_t(shifted.size() / 2), shifted.end(),
+            db.begin() + std::ptrdiff_t(size_t(250) * W * H * 4 + shifted.size() / 2));  // bottom half of image 250
+  MouthDbView v{W, H, N, db.data()};
+  Grid g = Grid::for_size(W, H);
+  std::vector<PatchPos> queries;
+  for (int r = 0; r < g.rows; r += 2)
+    for (int c = (r % 3); c < g.cols; c += 3) queries.push_back({c, r});
+  VkPatchSearch s(ctx(), v);
+  s.set_mean_removed(true);
+  const auto got = s.search(q.data(), queries);
+  expect_same(got, patch_search_mean_removed(v, q.data(), queries));
+  int zero = 0;
+  for (const NnfEntry& e : got)
+    if (e.row >= g.rows / 2 + 2) {
+      EXPECT_EQ(e.cost, 0u);
+      EXPECT_EQ(e.image, 250);
+      ++zero;
+    }
+  EXPECT_GT(zero, 100);
+}
+
+}  // namespace
+}  // namespace im

@@ -88,6 +88,11 @@ void DetailChoice::add_to(CLI::App* c, const std::string& seamless_help, const s
                 "The blended patches' colour: database (as found, the paper's) or shifted (each moved to its query "
                 "patch's mean colour: the frame's colour with the database's detail); default: --detail-colour's")
       ->check(CLI::IsMember({"database", "shifted"}));
+  c->add_option("--patch-distance", patch_distance,
+                "The patch search's distance: ssd (RGB sum of squared differences, the paper's) or mean-removed "
+                "(the patches compared with their mean colours removed: a colour-normalised search, always brute "
+                "force); default: --detail-colour's")
+      ->check(CLI::IsMember({"ssd", "mean-removed"}));
   band_opt = c->add_option("--poisson-band", poisson_band,
                            "Move the seamless transition's boundary off the mask's edge: grow (> 0) or shrink (< 0) "
                            "the mask by this many database-frame pixels first; 0 is the paper's, 2 keep's")
@@ -103,6 +108,7 @@ DetailOptions DetailChoice::options() const {
   o.seamless = !no_seamless;
   if (!poisson_colour.empty()) o.luma_poisson = poisson_colour == "luma";
   if (!patch_colour.empty()) o.shift_patches = patch_colour == "shifted";
+  if (!patch_distance.empty()) o.mean_removed_search = patch_distance == "mean-removed";
   if (band_opt && band_opt->count() > 0) o.poisson_band = poisson_band;
   if (agree_opt && agree_opt->count() > 0) o.poisson_agree = poisson_agree;
   return o;

@@ -34,12 +34,13 @@ void add_search_options(CLI::App* c, std::string& search, bool& exhaustive);
 // --detail-colour keep|paper (the preset: detail/detail.h keep_teeth_options
 // or paper_detail_options; each command's default is given at add_to), then
 // --no-seamless, --poisson-colour rgb|luma, --patch-colour database|shifted,
-// --poisson-band K and --poisson-agree T, each overriding the preset when
+// --poisson-band K, --poisson-agree T and --patch-distance ssd|mean-removed,
+// each overriding the preset when
 // given.
 struct DetailChoice {
   std::string preset = "keep";
   bool no_seamless = false;
-  std::string poisson_colour, patch_colour;  // empty: the preset's
+  std::string poisson_colour, patch_colour, patch_distance;  // empty: the preset's
   int poisson_band = 0, poisson_agree = -1;
   CLI::Option *band_opt = nullptr, *agree_opt = nullptr;
   // `seamless_help`: the --no-seamless line (eval's differs); `preset`: the

@@ -101,12 +101,15 @@ Rgba8Image Detailer::run(const Rgba8Image& frame, const std::vector<uint8_t>& ma
   const bool prune = m.policy.prune_next();
   if (m.gpu) {
     VkSearchTiming vt;
+    m.gpu->set_mean_removed(opt.mean_removed_search);
     if (m.gpu->bound_bytes() > 0) m.gpu->set_exhaustive(!prune);
     nnf = m.gpu->search(frame.px.data(), queries, &vt);
     st.search_gpu_ms = vt.gpu_ms;
     st.gpu_ms += vt.gpu_ms;
     st.pruned = vt.pruned;
     st.counts = vt.counts;
+  } else if (opt.mean_removed_search) {
+    nnf = patch_search_mean_removed(m.view, frame.px.data(), queries);
   } else if (m.pruned && prune) {
     nnf = m.pruned->search(frame.px.data(), queries, m.previous.empty() ? nullptr : &m.previous, &st.counts);
     st.pruned = true;

@@ -43,6 +43,11 @@ struct DetailOptions {
   // >= 0, the tolerance in levels (detail/poisson.h seamless_region_agree);
   // -1: off (the paper's).
   int poisson_agree = -1;
+  // The search in a colour-normalised space (issue 14): each query patch and
+  // candidate compared with their mean colours removed (detail/patch_search.h
+  // patch_search_mean_removed), always by brute force. With shift_patches
+  // the chosen patch then takes the query's mean. false: the paper's SSD.
+  bool mean_removed_search = false;
 };
 
 // The two behaviours the commands choose between (docs/detail.md, issue 14):

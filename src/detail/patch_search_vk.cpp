@@ -60,6 +60,8 @@ struct VkPatchSearch::Impl {
   // compiled on a second thread while the database is copied in, because on
   // lavapipe pipeline creation is a JIT compile of about half a second.
   std::unique_ptr<vk::Kernel> norms_k, search_k, reduce_k, gather_k, blend_k;
+  std::unique_ptr<vk::Kernel> mean_k;  // patch_search_mean.comp, made on first use
+  bool mean_removed = false;
   // The pruned search (use_bounds).
   struct Pruning {
     vk::Buffer order, cells, field, flags;
@@ -253,7 +255,14 @@ struct VkPatchSearch::Impl {
   void record_search(vk::Recorder& rec, const vk::BufferView& qview, size_t n_uq, size_t n_runs,
                      const vk::Buffer& runs_b, const vk::Buffer& qpos_b, const vk::Buffer& partial,
                      const vk::Buffer& result, bool host_fill = false) {
-    const bool prune = pr && !exhaustive;
+    const bool prune = pr && !exhaustive && !mean_removed;
+    if (mean_removed && !mean_k)
+      mean_k = std::make_unique<vk::Kernel>(
+          ctx, "patch_search_mean.comp",
+          std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                                        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+          uint32_t(sizeof(SearchPC)));
     if (!no_flags) no_flags = vk::Buffer(ctx, 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     if (prune) {
       fit(pr->flags, n_uq * 8);
@@ -277,7 +286,7 @@ struct VkPatchSearch::Impl {
       pc.n_runs = int(n_runs);
       pc.run_offset = 0;
       pc.use_flags = prune ? 1 : 0;
-      rec.dispatch(*search_k,
+      rec.dispatch(mean_removed ? *mean_k : *search_k,
                    {vk::Binding::texel(ch.images_view4), vk::Binding::texel(ch.norms_view), vk::Binding::texel(qview),
                     vk::Binding::buffer_of(runs_b), vk::Binding::buffer_of(partial), vk::Binding::buffer_of(flags)},
                    &pc, sizeof pc, uint32_t(n_runs), uint32_t((ch.slots + PS_LOCAL_X - 1) / PS_LOCAL_X));
@@ -461,7 +470,7 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
   rec.upload(qimg, query, img_bytes);
   rec.upload(runs_b, runs.data(), runs.size() * sizeof(RunGpu));
   rec.upload(qpos_b, qpos.data(), qpos.size() * 4);
-  const bool pruned = m.pr && !m.exhaustive;
+  const bool pruned = m.pr && !m.exhaustive && !m.mean_removed;
   m.record_search(rec, qview, uq.size(), runs.size(), runs_b, qpos_b, partial, result);
   std::vector<int32_t> res(uq.size() * 4);
   rec.download(result, res.data(), res.size() * 4);
@@ -486,8 +495,9 @@ std::vector<NnfEntry> VkPatchSearch::search(const uint8_t* query, const std::vec
 void VkPatchSearch::use_bounds(const PatchBounds& bounds, double dense_fraction) {
   impl_->use_bounds(bounds, dense_fraction);
 }
-bool VkPatchSearch::pruning() const { return impl_->pr && !impl_->exhaustive; }
+bool VkPatchSearch::pruning() const { return impl_->pr && !impl_->exhaustive && !impl_->mean_removed; }
 void VkPatchSearch::set_exhaustive(bool exhaustive) { impl_->exhaustive = exhaustive; }
+void VkPatchSearch::set_mean_removed(bool mean_removed) { impl_->mean_removed = mean_removed; }
 void VkPatchSearch::forget_previous() {
   if (impl_->pr) impl_->pr->has_prev = false;
 }

@@ -103,9 +103,14 @@ class VkPatchSearch {
   // this database's, vk::VulkanError when it exceeds the device's
   // texel-buffer limits or the database has more than 4 chunks.
   void use_bounds(const PatchBounds& bounds, double dense_fraction = kVkDenseFraction);
-  bool pruning() const;  // use_bounds was called and set_exhaustive(false)
+  bool pruning() const;  // use_bounds was called, set_exhaustive(false) and set_mean_removed(false)
   // true: brute force only (the table stays on the device); false: prune.
   void set_exhaustive(bool exhaustive);
+  // true: the search in a colour-normalised space (detail/patch_search.h
+  // patch_search_mean_removed; shaders/patch_search_mean.comp, compiled on
+  // first use), always by brute force (the bound tables bound the plain
+  // SSD); false (the default): the plain SSD.
+  void set_mean_removed(bool mean_removed);
   // The next search starts without a previous field.
   void forget_previous();
   size_t bound_bytes() const;  // device bytes of the bound table (0 before use_bounds)

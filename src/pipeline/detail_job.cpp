@@ -93,7 +93,13 @@ void run_detail(const DetailJob& a, const Say& say) {
     if (!a.ids.empty()) ids = ids_dir ? read_ids_image(a.ids / (f.stem().string() + ".png"), db.width, db.height) : shared_ids;
     std::vector<NnfEntry> nnf;
     DetailStats st;
-    const Rgba8Image out = det.run(frame, mask, opt, &nnf, &st);
+    Rgba8Image out = det.run(frame, mask, opt, &nnf, &st);
+    // A Poisson region grown past the mask (poisson_band > 0, poisson_agree)
+    // only places the transition's edge: outside the mask the frame stays,
+    // as render and restore paste the mask's pixels alone.
+    if (opt.seamless)
+      for (size_t p = 0; p < mask.size(); ++p)
+        if (mask[p] <= kMaskThreshold) std::copy_n(&frame.px[p * 4], 4, &out.px[p * 4]);
     const fs::path out_path = sequence ? a.out / (f.stem().string() + ".png") : a.out;
     write_image_atomic(out_path, out);
     if (!a.nnf.empty()) write_text_atomic(sequence ? a.nnf / (f.stem().string() + ".csv") : a.nnf, nnf_to_csv(nnf));

@@ -172,6 +172,7 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
     }
     r.timestamp("crop");
     m.warp.record_crop(r, m.raster, w, h, m.crop, a);
+    m.search.set_mean_removed(opt.mean_removed_search);
     if (m.search.bound_bytes() > 0) m.search.set_exhaustive(!m.policy.prune_next());
     m.search.record_search(r, m.crop, queries, m.nnf);
     m.search.record_read_counts(r, counts, queries.size());

@@ -60,7 +60,8 @@ nlohmann::ordered_json detail_options_json(const DetailOptions& o) {
           {"poisson_colour", o.luma_poisson ? "luma" : "rgb"},
           {"patch_colour", o.shift_patches ? "shifted" : "database"},
           {"poisson_band", o.poisson_band},
-          {"poisson_agree", o.poisson_agree}};
+          {"poisson_agree", o.poisson_agree},
+          {"patch_distance", o.mean_removed_search ? "mean-removed" : "ssd"}};
 }
 
 std::string hash_path(const fs::path& p, uint64_t* bytes) {
