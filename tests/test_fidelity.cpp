@@ -96,7 +96,7 @@ TEST(Fidelity, ShiftedPatchesKeepTheSpeakersTeethColourInARender) {
               de_paper, de_shift, de_both);
   EXPECT_LT(de_shift, 0.6 * de_paper);
   EXPECT_LT(de_both, de_paper);
-  // The default (shifted, luma, band 2, agree 24) keeps the teeth about as
+  // The default (shifted, luma, band 2, agree 12) keeps the teeth about as
   // well as dropping the Poisson step does, and better than the luminance-
   // only step alone on the mask's edge.
   const double de_keep = keep["median_de76_raster"].get<double>();

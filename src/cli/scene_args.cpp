@@ -99,7 +99,7 @@ void DetailChoice::add_to(CLI::App* c, const std::string& seamless_help, const s
                  ->check(CLI::Range(-8, 8));
   agree_opt = c->add_option("--poisson-agree", poisson_agree,
                             "Then grow the transition's region past the mask until the frame and the patches agree "
-                            "within T levels (per channel) along its edge; -1 (off) is the paper's, 24 keep's")
+                            "within T levels (per channel) along its edge; -1 (off) is the paper's, 12 keep's")
                   ->check(CLI::Range(-1, 255));
 }
 

@@ -71,7 +71,7 @@ DetailOptions keep_teeth_options() {
   o.shift_patches = true;
   o.luma_poisson = true;
   o.poisson_band = 2;
-  o.poisson_agree = 24;
+  o.poisson_agree = 12;
   return o;
 }
 

@@ -55,7 +55,7 @@ struct DetailOptions {
 //   patches as found, the per-channel transition on the mask's edge;
 // - keep_teeth_options(): the speaker's teeth kept: mean-shifted patches,
 //   the luminance-only transition, its boundary 2 pixels past the mask and
-//   then grown to where frame and patches agree within 24 levels. The
+//   then grown to where frame and patches agree within 12 levels. The
 //   default of `render`, `detail` and `demo` (rendered animation, where the
 //   raster shows the speaker's own teeth lit); `restore` and `eval` (real
 //   footage, Table 6) default to the paper's.

@@ -9,8 +9,14 @@
 #include "example/dlib_example.h"
 #include "phonetics/planner.h"
 #include "phonetics/syllables.h"
+#include "detail/detail.h"
+#include "mouthdb/mouth_db.h"
+#include "pipeline/device.h"
+#include "pipeline/fidelity.h"
 #include "pipeline/inputs.h"
 #include "pipeline/detail_job.h"
+#include "pipeline/preview_job.h"
+#include "vk/context.h"
 #include "pipeline/render_job.h"
 #include "pipeline/render_files.h"
 #include "synth/dataset.h"
@@ -101,6 +107,87 @@ Rgba8Image compare_sheet(const std::vector<CompareRow>& variants, const std::vec
   return out;
 }
 
+// Issue 14's remedies side by side on one frame, in the database's frame:
+// per row a variant of Detailization's options, columns the raster's crop,
+// Detailization without Poisson and the full method, with the
+// fidelity figures over the teeth (ids 2-3) under each; the mouth at 3x.
+struct Remedy {
+  std::string label;
+  DetailOptions opt;
+};
+std::vector<Remedy> remedies() {
+  std::vector<Remedy> r;
+  DetailOptions o = paper_detail_options();
+  r.push_back({"the paper's (--detail-colour paper)", o});
+  o.shift_patches = true;
+  r.push_back({"paper + mean-shifted patches (--patch-colour shifted)", o});
+  o.luma_poisson = true;
+  r.push_back({"+ luminance-only transition (--poisson-colour luma)", o});
+  DetailOptions b = o;
+  b.poisson_band = 3;
+  r.push_back({"+ boundary band 3 (--poisson-band 3)", b});
+  DetailOptions a = o;
+  a.poisson_agree = 16;
+  r.push_back({"+ agreement band 16 (--poisson-agree 16)", a});
+  r.push_back({"keep: shifted, luma, band 2, agree 12 (the default)", keep_teeth_options()});
+  DetailOptions m = keep_teeth_options();
+  m.mean_removed_search = true;
+  r.push_back({"keep + colour-normalised search (--patch-distance mean-removed)", m});
+  return r;
+}
+
+Rgba8Image remedies_sheet(const Rgba8Image& crop, const std::vector<uint8_t>& mask, const std::vector<uint8_t>& ids,
+                          Detailer& det, int frame) {
+  std::vector<uint8_t> teeth(ids.size(), 0);
+  for (size_t i = 0; i < ids.size(); ++i) teeth[i] = (ids[i] == 2 || ids[i] == 3) && mask[i] > 127 ? 255 : 0;
+  const std::vector<Remedy> rs = remedies();
+  // The mask's bounding box, padded, at 3x.
+  int x0 = crop.width, y0 = crop.height, x1 = -1, y1 = -1;
+  for (int y = 0; y < crop.height; ++y)
+    for (int x = 0; x < crop.width; ++x)
+      if (mask[size_t(y) * crop.width + x] > 127) x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
+  if (x1 < 0) x0 = 0, y0 = 0, x1 = crop.width - 1, y1 = crop.height - 1;
+  const int pad = 10;
+  x0 = std::max(0, x0 - pad), y0 = std::max(0, y0 - pad);
+  x1 = std::min(crop.width - 1, x1 + pad), y1 = std::min(crop.height - 1, y1 + pad);
+  const int s = 3, cw = (x1 - x0 + 1) * s, ch = (y1 - y0 + 1) * s, gap = 6, title = 28, cap = 22, label = 24;
+  const int block = label + ch + cap + gap;
+  cv::Mat sheet(title + int(rs.size()) * block, 3 * (cw + gap) - gap, CV_8UC4, cv::Scalar(30, 30, 30, 255));
+  const char* titles[3] = {"raster (database frame)", "Detailization, no Poisson", "full method"};
+  for (int c = 0; c < 3; ++c)
+    cv::putText(sheet, titles[c], cv::Point(c * (cw + gap) + 6, 20), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                cv::Scalar(235, 235, 235, 255), 1, cv::LINE_AA);
+  for (size_t v = 0; v < rs.size(); ++v) {
+    const int by = title + int(v) * block;
+    cv::putText(sheet, rs[v].label, cv::Point(6, by + 17), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                cv::Scalar(120, 220, 255, 255), 1, cv::LINE_AA);
+    DetailOptions no = rs[v].opt;
+    no.seamless = false;
+    const Rgba8Image cells[3] = {crop, det.run(crop, mask, no), det.run(crop, mask, rs[v].opt)};
+    for (int c = 0; c < 3; ++c) {
+      Rgba8Image img = cells[c];
+      // As render pastes it: the mask's pixels only.
+      for (size_t p = 0; p < mask.size(); ++p)
+        if (mask[p] <= 127) std::copy_n(&crop.px[p * 4], 4, &img.px[p * 4]);
+      cv::Mat src(img.height, img.width, CV_8UC4, img.px.data()), cell;
+      cv::resize(src(cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1)), cell, cv::Size(cw, ch), 0, 0, cv::INTER_NEAREST);
+      const int y = by + label;
+      cell.copyTo(sheet(cv::Rect(c * (cw + gap), y, cw, ch)));
+      std::string text = format("frame %d: the raster", frame);
+      if (c > 0) {
+        const Fidelity f = fidelity_over(crop, img, teeth, mask);
+        text = format("dE76 %.1f  dL* %+.1f  da* %+.1f  seam x%.2f", f.de_raster, f.dl_raster, f.da_raster,
+                      f.seam_ratio);
+      }
+      cv::putText(sheet, text, cv::Point(c * (cw + gap) + 4, y + ch + 16), cv::FONT_HERSHEY_SIMPLEX, 0.42,
+                  cv::Scalar(220, 220, 220, 255), 1, cv::LINE_AA);
+    }
+  }
+  Rgba8Image out(sheet.cols, sheet.rows);
+  std::copy(sheet.data, sheet.data + out.px.size(), out.px.begin());
+  return out;
+}
+
 }  // namespace
 
 void run_demo(const DemoJob& job, const Say& say_line) {
@@ -174,6 +261,31 @@ void run_demo(const DemoJob& job, const Say& say_line) {
                                    {"raster (the speaker's teeth, lit)", "Detailization, no Poisson", "full method"}));
   say("innermouth: " + (dir / "compare.png").string() + ": frames " + spec +
       " as the raster, after Detailization, and after the full method, keeping the teeth's colour and the paper's way");
+
+  // The remedies one by one (issue 14) on the widest frame, in the
+  // database's frame (preview's crops and ids; one Detailer for all).
+  {
+    PreviewJob pj;
+    pj.inputs = rj.inputs;
+    pj.out = dir / "remedies-preview";
+    pj.frames = std::to_string(widest_frames(dopt.out, 1).front());  // the frame of widest opening
+    pj.view = rj.view;
+    pj.device = job.device;
+    pj.force = true;
+    run_preview(pj);
+    const std::string name = frame_stem(std::stoi(pj.frames)) + ".png";
+    const MouthDb db = load_mouth_db(rj.inputs.mouth_db);
+    std::unique_ptr<vk::Context> ctx;
+    if (!job.cpu) ctx = std::make_unique<vk::Context>(context_options(job.device));
+    Detailer det(ctx.get(), db, job.cpu ? Backend::Cpu : Backend::Vulkan);
+    const Rgba8Image crop = read_image(pj.out / "mouth" / name);
+    const std::vector<uint8_t> mask = read_mask(pj.out / "mouth-mask" / name, db.width, db.height);
+    const std::vector<uint8_t> ids = read_ids_image(pj.out / "mouth-ids" / name, db.width, db.height);
+    write_image_atomic(dir / "remedies.png", remedies_sheet(crop, mask, ids, det, std::stoi(pj.frames)));
+    if (ctx) check_validation(*ctx);
+    say("innermouth: " + (dir / "remedies.png").string() + ": frame " + pj.frames +
+        " through each of issue 14's remedies (raster, Detailization, full method; docs/quality.md)");
+  }
 
   // Detailization of the real example (paper 6).
   DetailJob dj;

@@ -23,7 +23,10 @@ struct DemoJob {
 // render.mp4); and compare.png: the mouths of a few of the widest-open
 // frames as the raster alone, after Detailization without the seamless
 // transition, and after the full method (the paper's Fig. 10 for this
-// speaker). Throws like the stages do.
+// speaker), keeping the speaker's teeth (the default) and the paper's way;
+// remedies.png: the widest frame in the database's frame through each of
+// issue 14's remedies (from preview's crops in remedies-preview/). Throws
+// like the stages do.
 void run_demo(const DemoJob& job, const Say& say = {});
 
 }  // namespace im::pipeline
