@@ -135,14 +135,17 @@ TEST_F(CliTest, SequenceOfFrames) {
 
 TEST_F(CliTest, BadArgumentsExit2WithOneLine) {
   for (std::string args : {std::string("detail --input x.png"), std::string("detail --bogus 1"), std::string("frobnicate"),
-                           std::string("")}) {
+                           std::string(""), base_args() + " --out " + tmp("mr.png") + " --patch-distance mean-removed --search pruned",
+                           base_args() + " --out " + tmp("dc.png") + " --detail-colour sepia"}) {
     Result r = run(args);
     EXPECT_EQ(r.code, 2) << args << ": " << r.err;
     EXPECT_EQ(lines(r.err), 1) << args << ": " << r.err;
   }
+  EXPECT_FALSE(fs::exists(dir_ / "mr.png"));
   Result h = run("detail --help");
   EXPECT_EQ(h.code, 0);
   EXPECT_NE(h.out.find("--no-seamless"), std::string::npos);
+  EXPECT_NE(h.out.find("--detail-colour TEXT:{keep,paper}=keep"), std::string::npos) << h.out;
 }
 
 TEST_F(CliTest, UnreadableInputExit1NamingTheFile) {

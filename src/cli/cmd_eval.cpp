@@ -45,6 +45,7 @@ Runner setup_eval(CLI::App& app) {
     job.device = a->device;
     job.max_targets = a->max_targets;
     job.restore.chain = a->chain.options();
+    check_detail_search(job.restore.chain, job.search);
     job.force = a->force;
     const pipeline::EvalSummary s = pipeline::run_eval(job, say_unless(a->quiet));
     if (!a->quiet)

@@ -108,6 +108,7 @@ Runner setup_render(CLI::App& app) {
     job.video = a->video;
     job.cpu = a->cpu;
     job.search = search_mode(a->search, a->exhaustive);
+    check_detail_search(job.detail_options, job.search);
     job.device = a->device;
     job.threads = a->threads;
     job.force = a->force;

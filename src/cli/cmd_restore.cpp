@@ -74,6 +74,7 @@ Runner setup_restore(CLI::App& app) {
     job.options.chain = a->chain.options();
     job.cpu = a->cpu;
     job.search = search_mode(a->search, a->exhaustive);
+    check_detail_search(job.options.chain, job.search);
     job.device = a->device;
     job.force = a->force;
     const pipeline::RestoreSummary s = pipeline::run_restore(job, say_unless(a->quiet));

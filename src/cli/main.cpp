@@ -138,6 +138,7 @@ int main(int argc, char** argv) {
       job.options = da.chain.options();
       job.cpu = da.cpu;
       job.search = cli::search_mode(da.search, da.exhaustive);
+      cli::check_detail_search(job.options, job.search);
       job.device = da.device;
       pipeline::run_detail(job, cli::say_unless(da.quiet));
       return kExitOk;

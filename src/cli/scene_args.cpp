@@ -114,6 +114,12 @@ DetailOptions DetailChoice::options() const {
   return o;
 }
 
+void check_detail_search(const DetailOptions& o, SearchMode m) {
+  if (o.mean_removed_search && m == SearchMode::Pruned)
+    throw UsageError("--search pruned: the mean-removed patch distance has no bounds to prune with; use --search auto "
+                     "or exhaustive (it searches by brute force either way)");
+}
+
 void add_search_options(CLI::App* c, std::string& search, bool& exhaustive) {
   c->add_option("--search", search,
                 "The exact patch search: pruned (bounds rule candidates out; the same answer), exhaustive (brute "

@@ -51,5 +51,8 @@ struct DetailChoice {
 };
 // The mode they give (--exhaustive wins; UsageError for both with another mode).
 SearchMode search_mode(const std::string& search, bool exhaustive);
+// UsageError for --search pruned with --patch-distance mean-removed (the
+// bounds bound the plain SSD: that search is brute force only).
+void check_detail_search(const DetailOptions& o, SearchMode m);
 
 }  // namespace im::cli
