@@ -76,15 +76,20 @@ struct VkPatchSearch::Impl {
   bool last_pruned = false;  // whether the last recorded search pruned
   vk::Buffer no_flags;  // bound where the flags are unused
 
+  // The search kernels' layout (patch_search.comp and patch_search_mean.comp).
+  static std::unique_ptr<vk::Kernel> search_kernel(vk::Context& c, const char* name) {
+    return std::make_unique<vk::Kernel>(
+        c, name,
+        std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                                      VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                      VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+        uint32_t(sizeof(SearchPC)));
+  }
+
   Impl(vk::Context& c, int w, int h, int n, const std::function<void(const ImageSink&)>& produce, int ips)
       : ctx(c), W(w), H(h), N(n), per_slot(ips) {
     std::future<void> others = std::async(std::launch::async, [this, &c] {
-      search_k = std::make_unique<vk::Kernel>(
-          c, "patch_search.comp",
-          std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                                        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-          uint32_t(sizeof(SearchPC)));
+      search_k = search_kernel(c, "patch_search.comp");
       reduce_k = std::make_unique<vk::Kernel>(
           c, "patch_reduce.comp",
           std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
@@ -257,12 +262,7 @@ struct VkPatchSearch::Impl {
                      const vk::Buffer& result, bool host_fill = false) {
     const bool prune = pr && !exhaustive && !mean_removed;
     if (mean_removed && !mean_k)
-      mean_k = std::make_unique<vk::Kernel>(
-          ctx, "patch_search_mean.comp",
-          std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                                        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-          uint32_t(sizeof(SearchPC)));
+      mean_k = search_kernel(ctx, "patch_search_mean.comp");
     if (!no_flags) no_flags = vk::Buffer(ctx, 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     if (prune) {
       fit(pr->flags, n_uq * 8);
