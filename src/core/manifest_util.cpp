@@ -69,7 +69,33 @@ int check_format_version(const nlohmann::json& m, const std::string& file, const
   return format_ok ? version : 0;
 }
 
+int json_nesting(std::string_view text) {
+  int depth = 0, deepest = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : text) {
+    if (in_string) {
+      if (escaped) escaped = false;
+      else if (c == '\\') escaped = true;
+      else if (c == '"') in_string = false;
+      continue;
+    }
+    if (c == '"') in_string = true;
+    else if (c == '[' || c == '{') deepest = std::max(deepest, ++depth);
+    else if ((c == ']' || c == '}') && depth > 0) --depth;
+  }
+  return deepest;
+}
+
+std::string json_nesting_problem(std::string_view text) {
+  if (json_nesting(text) <= kMaxJsonNesting) return "";
+  return "JSON nested deeper than " + std::to_string(kMaxJsonNesting) + " levels (docs/reliability.md)";
+}
+
 bool parse_json_object(const std::string& text, const std::string& file, Problems& p, nlohmann::json& out) {
+  if (const std::string deep = json_nesting_problem(text); !deep.empty()) {
+    p.add(file, "", deep);
+    return false;
+  }
   try {
     out = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {

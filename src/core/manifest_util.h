@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <atomic>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -23,10 +24,22 @@ std::string describe(const nlohmann::json& v);
 // True when `p` (absolute, canonical) lies inside `root` (absolute,
 // canonical); a trailing empty component of root ("dir/") is ignored.
 bool path_inside(const std::filesystem::path& root, const std::filesystem::path& p);
+// JSON nesting (issue 15): every JSON input is refused before it is parsed
+// when its arrays and objects nest deeper than this (the formats themselves
+// need at most 6; glTF extras are the user's). Parsers, printers and
+// tinygltf's extras all recurse, and 100,000 levels overflow the stack.
+constexpr int kMaxJsonNesting = 64;
+// The deepest nesting of `text` ([ and { outside strings; not a validation:
+// unbalanced text is left to the parser).
+int json_nesting(std::string_view text);
+// "" when json_nesting(text) <= kMaxJsonNesting, else the problem's text:
+// "JSON nested deeper than 64 levels (docs/reliability.md)".
+std::string json_nesting_problem(std::string_view text);
 class Problems;
 // Parses `text` as a JSON object into `out`. On bad JSON ("invalid JSON at
 // byte N: ...") or a top level that is not an object, reports to `p` under
-// file `file` and returns false (throws in Problems' kThrowFirst mode).
+// file `file` and returns false (throws in Problems' kThrowFirst mode); so
+// is nesting deeper than kMaxJsonNesting, before any parsing.
 bool parse_json_object(const std::string& text, const std::string& file, Problems& p, nlohmann::json& out);
 // The "format" and "version" keys that every manifest-based format starts
 // with (mouth and tongue databases, teeth and animation landmarks), checked

@@ -287,6 +287,8 @@ json json_part(const std::vector<unsigned char>& bytes, const std::string& file,
       throw InputError(where(file, "", "not a glTF file (expected a GLB or a glTF JSON document)"));
     text.assign(bytes.begin(), bytes.end());
   }
+  // Before any parser sees it (this one, then tinygltf's, whose extras recurse).
+  if (const std::string deep = json_nesting_problem(text); !deep.empty()) throw InputError(where(file, "", deep));
   json j = json::parse(text, nullptr, false);
   if (j.is_discarded() || !j.is_object()) throw InputError(where(file, "", "corrupt glTF: the JSON does not parse"));
   if (!j.contains("asset") || !j["asset"].is_object() || !j["asset"].contains("version") ||
@@ -557,6 +559,7 @@ struct Loader {
     if (!fs::is_regular_file(landmarks_json, ec)) throw InputError(where(lf, "", "no such file"));
     std::ifstream in(landmarks_json);
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (const std::string deep = json_nesting_problem(text); !deep.empty()) throw InputError(where(lf, "", deep));
     const json j = json::parse(text, nullptr, false);
     if (j.is_discarded()) throw InputError(where(lf, "", "not valid JSON"));
     return parse_landmarks(j, lf, "", model.meshes.size(), [&](int mi) { return vertices_of(mi); });

@@ -87,6 +87,10 @@ void read_landmarks(const fs::path& lm, const fs::path& image, const Rgba8Image*
   std::string text;
   if (!read_text(lm, "the teeth landmarks JSON", pr, text)) return;
   nlohmann::json m;
+  if (const std::string deep = json_nesting_problem(text); !deep.empty()) {
+    pr.add(lp, "", deep);
+    return;
+  }
   try {
     m = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {

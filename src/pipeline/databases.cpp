@@ -6,6 +6,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "core/manifest_util.h"
 #include "core/problems.h"
 #include "detail/patch_bounds.h"
 #include "pack/pack.h"
@@ -44,6 +45,7 @@ DbKind detect_db(const fs::path& path) {
   const std::string text = read_db_manifest(path);  // throws: missing dir or manifest
   const std::string mp = (path / "manifest.json").string();
   nlohmann::json m;
+  if (const std::string deep = json_nesting_problem(text); !deep.empty()) throw InputError(where(mp, "", deep));
   try {
     m = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {

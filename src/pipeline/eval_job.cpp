@@ -67,6 +67,7 @@ Protocol read_protocol(const fs::path& p) {
   std::stringstream ss;
   ss << f.rdbuf();
   nlohmann::json m;
+  if (const std::string deep = json_nesting_problem(ss.str()); !deep.empty()) throw InputError(where(name, "", deep));
   try {
     m = nlohmann::json::parse(ss.str());
   } catch (const nlohmann::json::exception& e) {

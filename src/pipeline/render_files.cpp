@@ -7,8 +7,10 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 
 #include "core/error.h"
+#include "core/manifest_util.h"
 
 namespace im::pipeline {
 
@@ -145,8 +147,11 @@ std::optional<FrameRecord> read_record(const fs::path& sidecar) {
   std::ifstream f(sidecar, std::ios::binary);
   if (!f) return std::nullopt;
   try {
-    // Bounded depth: a sidecar is ours, but OUT is a shared folder.
-    const nlohmann::ordered_json j = nlohmann::ordered_json::parse(f);
+    // A sidecar is ours, but OUT is a shared folder: one nested too deep
+    // is not ours (and would overflow the parse).
+    const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    if (!json_nesting_problem(text).empty()) return std::nullopt;
+    const nlohmann::ordered_json j = nlohmann::ordered_json::parse(text);
     if (j.value("format", "") != "innermouth-render-frame" || j.value("version", 0) != 1) return std::nullopt;
     FrameRecord r;
     r.frame = j.at("frame").get<int>();

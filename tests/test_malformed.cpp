@@ -1,0 +1,110 @@
+// Hostile inputs (issue 15, point 3; the nesting class so far): each loader
+// of outside JSON refuses nesting deeper than kMaxJsonNesting before any
+// parser sees it, with exit 1, one stderr line naming the file, nothing
+// written, in bounded time. 100,000 levels used to overflow the stack.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/manifest_util.h"
+#include "test_support.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string nested(int depth, char open = '[', char close = ']') {
+  return std::string(size_t(depth), open) + std::string(size_t(depth), close);
+}
+
+void write(const fs::path& p, const std::string& s) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p, std::ios::binary) << s;
+}
+
+int lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
+
+}  // namespace
+
+TEST(JsonNesting, CountsBracketsOutsideStrings) {
+  EXPECT_EQ(im::json_nesting(""), 0);
+  EXPECT_EQ(im::json_nesting("{\"a\": [1, {\"b\": []}]}"), 4);
+  EXPECT_EQ(im::json_nesting("{\"a\": \"[[[[{{{{\"}"), 1);          // brackets in a string
+  EXPECT_EQ(im::json_nesting("{\"a\\\"[[[\": \"x\\\\\", \"b\": [[]]}"), 3);  // escaped quote, escaped backslash
+  EXPECT_EQ(im::json_nesting("]]]][["), 2);                          // unbalanced: left to the parser
+  EXPECT_EQ(im::json_nesting(nested(64)), 64);
+  EXPECT_TRUE(im::json_nesting_problem(nested(64)).empty());
+  EXPECT_FALSE(im::json_nesting_problem(nested(65)).empty());
+}
+
+// Every JSON an outside user hands the CLI, nested 100,000 deep where the
+// format has a value (or at the top), through the command that reads it.
+TEST(Malformed, DeepJsonNestingIsRefusedByEveryLoader) {
+  im::test::TempDir t("malformed-nesting");
+  const fs::path ds = im::test::render_dataset();
+  const std::string deep = nested(100000);
+  struct Case {
+    std::string name, file, args;  // `file` is written; args run with {F} replaced by it
+    std::string text;
+  };
+  const fs::path d = t.path();
+  auto q = [](const fs::path& p) { return "\"" + p.string() + "\""; };
+  // The mouth database: the dataset's manifest with a deep value, images beside it.
+  nlohmann::json mm = nlohmann::json::parse(im::test::slurp(ds / "mouth-db" / "manifest.json"));
+  std::string mtext = mm.dump();
+  mtext = mtext.substr(0, mtext.size() - 1) + ",\"x\":" + deep + "}";
+  fs::create_directories(d / "mdb");
+  for (const auto& e : fs::directory_iterator(ds / "mouth-db"))
+    if (e.path().filename() != "manifest.json") fs::create_symlink(e.path(), d / "mdb" / e.path().filename());
+  nlohmann::json tm = nlohmann::json::parse(im::test::slurp(ds / "tongue-db" / "manifest.json"));
+  std::string ttext = tm.dump();
+  ttext = ttext.substr(0, ttext.size() - 1) + ",\"x\":" + deep + "}";
+  const std::vector<Case> cases = {
+      {"teeth landmarks", "lm/teeth.json",
+       "teeth --image " + q(ds / "teeth.png") + " --landmarks {F} --out " + q(d / "out-teeth"),
+       "{\"format\":\"innermouth-teeth-landmarks\",\"version\":1,\"points\":" + deep + "}"},
+      {"animation landmarks", "lm/anim.json",
+       "preview --animation " + q(ds / "animation.glb") + " --landmarks {F} --teeth " + q(ds / "teeth.png") +
+           " --teeth-landmarks " + q(ds / "teeth-landmarks.json") + " --syllables " + q(ds / "syllables.txt") +
+           " --tongue-db " + q(ds / "tongue-db") + " --wall " + q(ds / "wall.png") + " --size 64x48 --frames 0 --out " +
+           q(d / "out-pv1"),
+       "{\"x\":" + deep + "}"},
+      {"glTF JSON", "anim.gltf",
+       "preview --animation {F} --teeth " + q(ds / "teeth.png") + " --teeth-landmarks " +
+           q(ds / "teeth-landmarks.json") + " --syllables " + q(ds / "syllables.txt") + " --tongue-db " +
+           q(ds / "tongue-db") + " --wall " + q(ds / "wall.png") + " --size 64x48 --frames 0 --out " + q(d / "out-pv2"),
+       "{\"asset\":{\"version\":\"2.0\"},\"extras\":" + deep + "}"},
+      {"mouth database manifest", "mdb/manifest.json", "db check " + q(d / "mdb"), mtext},
+      {"tongue database manifest", "tdb/manifest.json", "plan --syllables " + q(ds / "syllables.txt") +
+                                                            " --tongue-db " + q(d / "tdb") + " --json --out " +
+                                                            q(d / "out-plan.json"),
+       ttext},
+      {"eval protocol", "protocol.json", "eval --protocol {F} --out " + q(d / "out-eval"), "{\"x\":" + deep + "}"},
+      {"top-level nesting", "lm/top.json",
+       "teeth --image " + q(ds / "teeth.png") + " --landmarks {F} --out " + q(d / "out-teeth2"), nested(100000, '{', '}')},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path f = d / c.file;
+    write(f, c.text);
+    std::string args = c.args;
+    for (size_t at; (at = args.find("{F}")) != std::string::npos;) args.replace(at, 3, q(f));
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = im::test::run_cli(args, d);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    // (`db check` lists its problems on stdout and sums them up on stderr.)
+    const std::string said = r.err + r.out;
+    EXPECT_NE(said.find(f.string()), std::string::npos) << said;
+    EXPECT_NE(said.find("nested deeper than 64"), std::string::npos) << said;
+    EXPECT_LT(s, 30.0);
+    for (const char* out : {"out-teeth", "out-teeth2", "out-pv1", "out-pv2", "out-plan.json", "out-eval"})
+      EXPECT_FALSE(fs::exists(d / out)) << out;
+  }
+}
