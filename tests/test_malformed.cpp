@@ -108,3 +108,37 @@ TEST(Malformed, DeepJsonNestingIsRefusedByEveryLoader) {
       EXPECT_FALSE(fs::exists(d / out)) << out;
   }
 }
+
+// Odd arguments and names (issue 15): an unknown command is named as such;
+// a negative seed is refused; two frames whose outputs would share a name
+// are refused before any frame is written.
+TEST(Malformed, OddArgumentsAndOutputNameClashes) {
+  im::test::TempDir t("malformed-args");
+  const fs::path d = t.path();
+  auto r = im::test::run_cli("frobnicate --out x", d);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("unknown command \"frobnicate\""), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("render"), std::string::npos) << r.err;  // the commands are listed
+  r = im::test::run_cli("make-dataset --seed -1 --out \"" + (d / "ds").string() + "\"", d);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("--seed"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "ds"));
+
+  const fs::path ds = im::test::render_dataset();
+  const fs::path frames = d / "frames";
+  fs::create_directories(frames);
+  const std::string img = (ds / "mouth-db" / "000000.png").string();
+  fs::copy_file(img, frames / "a.png");
+  fs::copy_file(img, frames / "b.png");
+  write(frames / "a.jpg", im::test::slurp(img));  // another file of stem "a" (its content is not read)
+  r = im::test::run_cli("detail -q --input \"" + frames.string() + "\" --mask \"" + img + "\" --mouth-db \"" +
+                            (ds / "mouth-db").string() + "\" --out \"" + (d / "out").string() + "\"",
+                        d);
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("a.jpg"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("a.png"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "out"));
+}

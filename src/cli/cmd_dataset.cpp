@@ -18,7 +18,7 @@ Runner setup_dataset(CLI::App& app) {
       "tongue-db/ (149 combinations), mouth-db/, wall.png, syllables.txt and contact.png. Deterministic: the "
       "same seed gives the same bytes. Demo and test material, not real data");
   c->add_option("--out", *out, "Output directory (must not exist unless --force)")->required();
-  c->add_option("--seed", o->seed, "Seed")->capture_default_str();
+  c->add_option("--seed", o->seed, "Seed (0 .. 2^64 - 1)")->check(CLI::NonNegativeNumber)->capture_default_str();
   c->add_option("--mouth-images", o->mouth_images, "Mouth database size N (paper: 2,213)")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));

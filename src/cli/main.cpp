@@ -12,6 +12,7 @@
 #include "cli/scene_args.h"
 #include "cli/commands.h"
 #include "core/error.h"
+#include "core/manifest_util.h"
 #include "example/dlib_example.h"
 #include "pipeline/demo.h"
 #include "pipeline/detail_job.h"
@@ -104,6 +105,21 @@ int main(int argc, char** argv) {
                                       cli::setup_encode(app), cli::setup_render(app),
                                       cli::setup_restore(app), cli::setup_eval(app)};
 
+  // A first word that names no command (CLI11 would say "A subcommand is
+  // required", which blames the user for the wrong thing).
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string names;
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+      known = known || sub->get_name() == argv[1];
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "innermouth: unknown command \"%s\"; the commands are %s (see --help)\n",
+                   one_line(argv[1]).c_str(), names.c_str());
+      return kExitUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -57,6 +58,17 @@ void run_detail(const DetailJob& a, const Say& say) {
     throw UsageError("--out: must be a directory when --input is a directory");
   if (sequence && !a.before_after.empty()) throw UsageError("--before-after: only for a single --input image");
 
+  // Outputs are named by the frames' stems: two frames of one stem (a.png
+  // and a.jpg) would write one file twice. Refused before anything is read.
+  if (sequence) {
+    std::map<std::string, fs::path> stems;
+    for (const fs::path& f : frames) {
+      const auto [it, fresh] = stems.emplace(f.stem().string(), f);
+      if (!fresh)
+        throw InputError(where(f.string(), "", "has the same name stem as " + it->second.string() + ": both would be "
+                                                   "written to " + (a.out / (f.stem().string() + ".png")).string()));
+    }
+  }
   const auto t0 = std::chrono::steady_clock::now();
   const MouthDb db = load_mouth_db(a.mouth_db);
   std::unique_ptr<vk::Context> ctx;
