@@ -142,3 +142,50 @@ TEST(Malformed, OddArgumentsAndOutputNameClashes) {
   EXPECT_NE(r.err.find("a.png"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(d / "out"));
 }
+
+// Frame numbers past the documented limit (issue 15): refused at once, in
+// one line, through `plan` (a syllable file and a TextGrid), never a
+// negative frame count, std::bad_alloc or gigabytes of plan.
+TEST(Malformed, FrameNumbersPastTheLimitAreRefused) {
+  im::test::TempDir t("malformed-frames");
+  const fs::path d = t.path();
+  struct Case {
+    std::string name, file, text, option;
+  };
+  const std::string tg_head = "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\n";
+  auto textgrid = [&](double start, double end) {
+    return tg_head + "xmin = 0\nxmax = " + std::to_string(end) +
+           "\ntiers? <exists>\nsize = 1\nitem []:\n    item [1]:\n        class = \"IntervalTier\"\n"
+           "        name = \"phones\"\n        xmin = 0\n        xmax = " + std::to_string(end) +
+           "\n        intervals: size = 2\n        intervals [1]:\n            xmin = 0\n            xmax = " +
+           std::to_string(start) + "\n            text = \"\"\n        intervals [2]:\n            xmin = " +
+           std::to_string(start) + "\n            xmax = " + std::to_string(end) + "\n            text = \"AA1\"\n";
+  };
+  const std::vector<Case> cases = {
+      {"frame 2147483647", "a.txt", "te: 5\nje: 2147483647\n", "--syllables"},
+      {"frame 2147483600", "b.txt", "te: 2147483600\n", "--syllables"},
+      {"frame 99999999", "c.txt", "te: 99999999\n", "--syllables"},
+      {"TextGrid at 1e6 s", "d.TextGrid", textgrid(1e6, 1e6 + 1), "--textgrid"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    write(d / c.file, c.text);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = im::test::run_cli("plan " + c.option + " \"" + (d / c.file).string() + "\" --json --out \"" +
+                                         (d / "plan.json").string() + "\"",
+                                     d);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find((d / c.file).string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("999999"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(d / "plan.json"));
+  }
+  // The last frame allowed plans.
+  write(d / "ok.txt", "te: 999998\n");
+  const auto r = im::test::run_cli("plan --syllables \"" + (d / "ok.txt").string() + "\" --frames 1000000 --json --out \"" +
+                                       (d / "plan.json").string() + "\"",
+                                   d);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(d / "plan.json"));
+}

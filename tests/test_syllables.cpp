@@ -48,7 +48,9 @@ TEST(Syllables, EveryErrorNamesLineAndColumn) {
   expect_error("te: 5\nje: 2\n", "2:5", "line 1");
   expect_error("te: 5\nje:\n", "2:4", "missing frame");
   expect_error("t e: 5\n", "1:2", "no spaces");
-  expect_error("te: 99999999999\n", "1:5", "too large");
+  expect_error("te: 99999999999\n", "1:5", "past the limit of 999999");
+  expect_error("te: 2147483647\n", "1:5", "past the limit of 999999");  // once "the animation has -2147483618 frames"
+  expect_error("te: 1000000\n", "1:5", "past the limit of 999999");
   expect_error("te: 5\nje: 120\n", "2:5", "past the animation's end", 120);
   expect_error("te: 5\nθe\xff: 9\n", "2:3", "invalid UTF-8");
   expect_error("te: 5\n\xC0\xAF: 9\n", "2:1", "invalid UTF-8");  // overlong '/'

@@ -46,7 +46,7 @@ Runner setup_plan(CLI::App& app) {
       ->check(CLI::Range(1.0, 1000.0));
   c->add_option("--frames", a->frames,
                 "Animation length in frames (default: the last syllable's frame + 1 s of frames)")
-      ->check(CLI::Range(1, 100000000));
+      ->check(CLI::Range(1, kMaxFrame + 1));
   c->add_option("--tongue-db", a->tongue_db,
                 "Tongue database (directory or pack) whose set sizes the schedule uses (default: 4 in, 3 peak, "
                 "4 out images per set)");
@@ -67,7 +67,9 @@ Runner setup_plan(CLI::App& app) {
     std::vector<phon::ParsedSyllable> syl;
     std::string name;
     int frames = a->frames;
-    auto default_frames = [&](int last) { return frames > 0 ? frames : last + int(std::lround(a->fps)) + 1; };
+    auto default_frames = [&](int last) {
+      return frames > 0 ? frames : int(std::min<long long>(kMaxFrame + 1LL, last + std::llround(a->fps) + 1LL));
+    };
     if (!a->syllables.empty()) {
       name = a->syllables;
       syl = load_syllable_file(a->syllables, frames);  // FILE:LINE:COL errors

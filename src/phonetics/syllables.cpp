@@ -88,8 +88,9 @@ std::vector<phon::ParsedSyllable> parse_syllable_file(const std::string& text, c
         throw InputError(at(name, line_no, col_of(f + k),
                             "expected a frame number (digits 0-9), got \"" + num + "\""));
       v = v * 10 + (num[k] - '0');
-      if (v > std::numeric_limits<int>::max())
-        throw InputError(at(name, line_no, col_of(f), "frame number " + num + " is too large"));
+      if (v > kMaxFrame)
+        throw InputError(at(name, line_no, col_of(f), "frame number " + num + " is past the limit of " +
+                                                          std::to_string(kMaxFrame) + " (docs/reliability.md)"));
     }
     if (frames > 0 && v >= frames)
       throw InputError(at(name, line_no, col_of(f), "frame " + std::to_string(v) + " is past the animation's end (" +
@@ -145,6 +146,9 @@ std::vector<phon::ParsedSyllable> parse_syllable_lines(const std::vector<Syllabl
         l.line > 0 ? name + ":" + std::to_string(l.line) : name + ": syllable " + std::to_string(k + 1);
     phon::ParsedSyllable s = phon::make_syllable(l.text, l.frame, l.line, ctx);
     if (l.frame < 0) throw InputError(ctx + ": negative frame " + std::to_string(l.frame) + " (frames count from 0)");
+    if (l.frame > kMaxFrame)
+      throw InputError(ctx + ": frame " + std::to_string(l.frame) + " is past the limit of " +
+                       std::to_string(kMaxFrame) + " (docs/reliability.md)");
     if (frames > 0 && l.frame >= frames)
       throw InputError(ctx + ": frame " + std::to_string(l.frame) + " is past the animation's end (" +
                        std::to_string(frames) + " frames: 0.." + std::to_string(frames - 1) + ")");

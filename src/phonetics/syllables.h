@@ -12,6 +12,12 @@
 
 namespace im {
 
+// The frame numbers a timing may name (issue 15): 0 .. kMaxFrame, i.e. at
+// most 1,000,000 frames (9 h 15 min at 30 fps). The planner keeps a few
+// words a frame, so this bounds its memory (about 25 MB); a syllable file,
+// a TextGrid or `plan --frames` past it is refused before anything is made.
+constexpr int kMaxFrame = 999999;
+
 struct SyllableLine {
   std::string text;  // UTF-8, as written (no surrounding spaces)
   int frame = 0;

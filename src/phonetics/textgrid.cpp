@@ -487,9 +487,10 @@ std::vector<SyllableLine> group_syllables(const std::vector<TimedPhone>& phones,
     SyllableLine s;
     for (size_t i = a; i < b; ++i) append_phone(s.text, phones[i].ascii);
     const double f = std::round(phones[a].start_s * fps);
-    if (!(f >= 0.0) || f > static_cast<double>(INT_MAX / 2))
+    if (!(f >= 0.0) || f > static_cast<double>(kMaxFrame))
       throw InputError(where(name, "", "syllable \"" + s.text + "\" at " + num_str(phones[a].start_s) +
-                                           " s: expected a time >= 0 within the frame range"));
+                                           " s: expected a time >= 0 within the frame range (frames 0.." +
+                                           std::to_string(kMaxFrame) + ", docs/reliability.md)"));
     s.frame = static_cast<int>(f);
     if (!out.empty() && s.frame <= out.back().frame) s.frame = out.back().frame + 1;  // strictly ascending
     s.line = phones[a].line;
