@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/image.h"
 #include "core/manifest_util.h"
 #include "test_support.h"
 
@@ -188,4 +189,66 @@ TEST(Malformed, FrameNumbersPastTheLimitAreRefused) {
                                    d);
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(d / "plan.json"));
+}
+
+// Images whose size is known in advance (issue 15): a file that decodes to
+// 8192 x 4096 (about 130 KB of PNG, 128 MB of RGBA) is refused from its
+// header as a detail query, a mask or a mouth database image, within 64 MB
+// of the same command's peak memory on a small wrong-sized image.
+TEST(Malformed, WrongSizedImagesAreRefusedFromTheHeader) {
+  im::test::TempDir t("malformed-size");
+  const fs::path d = t.path();
+  const fs::path ds = im::test::render_dataset();
+  const std::string db_img = (ds / "mouth-db" / "000000.png").string();
+  im::write_image_atomic(d / "big.png", im::Rgba8Image(8192, 4096));
+  im::write_image_atomic(d / "small.png", im::Rgba8Image(100, 80));
+  ASSERT_LT(fs::file_size(d / "big.png"), 2u << 20);
+  // A copy of the mouth database with its first image replaced.
+  auto db_with = [&](const std::string& name, const fs::path& img) {
+    const fs::path dir = d / name;
+    fs::create_directories(dir);
+    for (const auto& e : fs::directory_iterator(ds / "mouth-db"))
+      if (e.path().filename() != "000000.png") fs::copy_file(e.path(), dir / e.path().filename());  // no links: db check refuses files outside
+    fs::copy_file(img, dir / "000000.png");
+    return dir;
+  };
+  const fs::path db_big = db_with("db-big", d / "big.png"), db_small = db_with("db-small", d / "small.png");
+  // Peak resident KB of one command (GNU time), its output and exit code.
+  auto peak = [&](const std::string& args, int& code, std::string& err) {
+    const std::string cmd = "/usr/bin/time -f 'PEAK %M' -o \"" + (d / "time.txt").string() + "\" " +
+                            std::string(INNERMOUTH_CLI) + " " + args + " >\"" + (d / "err.txt").string() +
+                            "\" 2>&1 </dev/null";  // db check lists its problems on stdout
+    const int rc = std::system(cmd.c_str());
+    code = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    err = im::test::slurp(d / "err.txt");
+    const std::string tm = im::test::slurp(d / "time.txt");
+    const size_t at = tm.find("PEAK ");
+    return at == std::string::npos ? -1L : std::stol(tm.substr(at + 5));
+  };
+  auto detail = [&](const std::string& input, const std::string& mask) {
+    return "detail -q --input \"" + input + "\" --mask \"" + mask + "\" --mouth-db \"" + (ds / "mouth-db").string() +
+           "\" --out \"" + (d / "out.png").string() + "\" --cpu";
+  };
+  struct Case {
+    std::string name, big, small;
+  };
+  const std::vector<Case> cases = {
+      {"detail query", detail((d / "big.png").string(), db_img), detail((d / "small.png").string(), db_img)},
+      {"detail mask", detail(db_img, (d / "big.png").string()), detail(db_img, (d / "small.png").string())},
+      {"mouth database image", "db check \"" + db_big.string() + "\"", "db check \"" + db_small.string() + "\""},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    int code = 0, code0 = 0;
+    std::string err, err0;
+    const long base = peak(c.small, code0, err0);
+    const long big = peak(c.big, code, err);
+    std::printf("  %s: peak %ld KB refusing 8192x4096, %ld KB refusing 100x80\n", c.name.c_str(), big, base);
+    EXPECT_EQ(code0, 1) << err0;
+    EXPECT_EQ(code, 1) << err;
+    EXPECT_NE(err.find("8192x4096"), std::string::npos) << err;
+    ASSERT_GT(base, 0);
+    EXPECT_LE(big, base + 64 * 1024) << "KB";
+    EXPECT_FALSE(fs::exists(d / "out.png"));
+  }
 }

@@ -37,24 +37,29 @@ Rgba8Image mat_to_rgba8(cv::Mat m, const std::string& name) {
 
 }  // namespace
 
-Rgba8Image read_image(const fs::path& path) {
+ImageSize read_image_size(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
     throw InputError(where(path.string(), "", "no such file"));
-  // Read the header first (OpenImageIO opens without decoding) so a file that
-  // declares a huge size is refused before any pixel memory is allocated.
-  {
-    auto in = OIIO::ImageInput::open(path.string());
-    if (!in) throw InputError(where(path.string(), "", "cannot decode image (corrupt or unsupported format)"));
-    const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.width > kMaxImageSide || spec.height > kMaxImageSide ||
-        int64_t(spec.width) * spec.height > kMaxImagePixels)
-      throw InputError(where(path.string(), "size",
-                             "image declares " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
-                                 " pixels; at most " + std::to_string(kMaxImageSide) + " a side and " +
-                                 std::to_string(kMaxImagePixels) + " pixels are accepted"));
-    in->close();
-  }
+  // OpenImageIO opens without decoding, so a file that declares a huge size
+  // is refused before any pixel memory is allocated.
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) throw InputError(where(path.string(), "", "cannot decode image (corrupt or unsupported format)"));
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.width > kMaxImageSide || spec.height > kMaxImageSide ||
+      int64_t(spec.width) * spec.height > kMaxImagePixels)
+    throw InputError(where(path.string(), "size",
+                           "image declares " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                               " pixels; at most " + std::to_string(kMaxImageSide) + " a side and " +
+                               std::to_string(kMaxImagePixels) + " pixels are accepted"));
+  const ImageSize size{spec.width, spec.height};
+  in->close();
+  return size;
+}
+
+namespace {
+// The pixels, once the header has been checked.
+Rgba8Image decode_file(const fs::path& path) {
   cv::Mat m;
   try {
     m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
@@ -63,6 +68,21 @@ Rgba8Image read_image(const fs::path& path) {
   }
   if (m.empty()) throw InputError(where(path.string(), "", "cannot decode image (corrupt or unsupported format)"));
   return mat_to_rgba8(m, path.string());
+}
+}  // namespace
+
+Rgba8Image read_image(const fs::path& path) {
+  read_image_size(path);  // the header's limits first
+  return decode_file(path);
+}
+
+Rgba8Image read_image_sized(const fs::path& path, int expect_w, int expect_h) {
+  const ImageSize s = read_image_size(path);
+  if (s.width != expect_w || s.height != expect_h)
+    throw InputError(where(path.string(), "size",
+                           "expected " + std::to_string(expect_w) + "x" + std::to_string(expect_h) + ", got " +
+                               std::to_string(s.width) + "x" + std::to_string(s.height)));
+  return decode_file(path);
 }
 
 Rgba8Image decode_image(const uint8_t* bytes, size_t size, const std::string& name) {
@@ -77,11 +97,7 @@ Rgba8Image decode_image(const uint8_t* bytes, size_t size, const std::string& na
 }
 
 std::vector<uint8_t> read_mask(const fs::path& path, int expect_w, int expect_h) {
-  Rgba8Image img = read_image(path);
-  if (img.width != expect_w || img.height != expect_h)
-    throw InputError(where(path.string(), "size",
-                           "expected " + std::to_string(expect_w) + "x" + std::to_string(expect_h) + ", got " +
-                               std::to_string(img.width) + "x" + std::to_string(img.height)));
+  const Rgba8Image img = read_image_sized(path, expect_w, expect_h);
   std::vector<uint8_t> m(size_t(img.width) * img.height);
   for (size_t i = 0; i < m.size(); ++i) {
     const uint8_t* p = img.px.data() + i * 4;

@@ -31,6 +31,18 @@ constexpr int64_t kMaxImagePixels = int64_t(64) << 20;  // 64 Mpixel = 256 MB of
 // InputError naming the file when it is missing, unreadable or corrupt.
 Rgba8Image read_image(const std::filesystem::path& path);
 
+// The size an image file declares, from its header alone (nothing decoded):
+// for checking a size known in advance before any pixel memory is taken
+// (issue 15). Throws InputError like read_image (missing, unreadable, over
+// the limits above).
+struct ImageSize {
+  int width = 0, height = 0;
+};
+ImageSize read_image_size(const std::filesystem::path& path);
+// read_image when the size is known: InputError "FILE: size: expected WxH,
+// got WxH" from the header, before decoding.
+Rgba8Image read_image_sized(const std::filesystem::path& path, int expect_w, int expect_h);
+
 // The image files (.png .jpg .jpeg .bmp .tif .tiff, any case) directly in
 // `dir`, in name order: a frame sequence (a write_*_atomic temporary,
 // NAME.tmp-PID.EXT, is not one). Empty when there are none or `dir` is not a

@@ -92,12 +92,13 @@ void run_detail(const DetailJob& a, const Say& say) {
   const DetailOptions& opt = a.options;
   for (size_t i = 0; i < frames.size(); ++i) {
     const fs::path& f = frames[i];
-    const Rgba8Image frame = read_image(f);
-    if (frame.width != db.width || frame.height != db.height)
+    const ImageSize fs_ = read_image_size(f);  // from the header: refused before decoding
+    if (fs_.width != db.width || fs_.height != db.height)
       throw InputError(where(f.string(), "size",
                              "expected " + std::to_string(db.width) + "x" + std::to_string(db.height) +
-                                 " (the mouth database's size), got " + std::to_string(frame.width) + "x" +
-                                 std::to_string(frame.height)));
+                                 " (the mouth database's size), got " + std::to_string(fs_.width) + "x" +
+                                 std::to_string(fs_.height)));
+    const Rgba8Image frame = read_image(f);
     const std::vector<uint8_t> mask =
         mask_dir ? read_mask(a.mask / f.filename(), db.width, db.height) : shared_mask;
     // With --ids, the teeth are the ids' (2-3 in the mask); read before anything is written.

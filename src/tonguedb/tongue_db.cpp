@@ -315,15 +315,17 @@ void check_files(const fs::path& dir, const std::string& mp, Parsed& parsed, Pro
     const Entry& en = parsed.entries[e];
     Rgba8Image img;
     try {
+      // The size from the header first: a wrong one is refused before decoding.
+      const ImageSize s = read_image_size(paths[e]);
+      if (size_known && (s.width != db.width || s.height != db.height))
+        return where(mp, en.field,
+                     "image " + paths[e].string() + " is " + std::to_string(s.width) + "x" +
+                         std::to_string(s.height) + ", expected " + std::to_string(db.width) + "x" +
+                         std::to_string(db.height) + " (the manifest's width x height)");
       img = read_image(paths[e]);
     } catch (const InputError& ex) {
       return where(mp, en.field, "cannot load image (" + one_line(ex.what()) + ")");
     }
-    if (size_known && (img.width != db.width || img.height != db.height))
-      return where(mp, en.field,
-                   "image " + paths[e].string() + " is " + std::to_string(img.width) + "x" +
-                       std::to_string(img.height) + ", expected " + std::to_string(db.width) + "x" +
-                       std::to_string(db.height) + " (the manifest's width x height)");
     bool tongue = false;
     for (size_t i = 3; i < img.px.size(); i += 4)
       if (img.px[i] >= kTongueAlphaMin) {
