@@ -252,3 +252,54 @@ TEST(Malformed, WrongSizedImagesAreRefusedFromTheHeader) {
     EXPECT_FALSE(fs::exists(d / "out.png"));
   }
 }
+
+// glTF uris outside the asset's folder (issue 15): buffers and images are
+// read only from inside it, after "..", percent-decoding (tinygltf decodes
+// %2e%2e to ..) and links; the refusal names the uri, in one line.
+TEST(Malformed, GltfUrisOutsideTheAssetsFolderAreRefused) {
+  im::test::TempDir t("malformed-uri");
+  const fs::path d = t.path();
+  const fs::path ds = im::test::render_dataset();
+  write(d / "outside.bin", std::string(16, '\0'));
+  im::write_image_atomic(d / "outside.png", im::Rgba8Image(4, 4));
+  fs::create_directories(d / "asset");
+  fs::create_symlink(d / "outside.bin", d / "asset" / "link.bin");
+  write(d / "asset" / "inside.bin", std::string(16, '\0'));
+  auto gltf = [](const std::string& buffer_uri, const std::string& image_uri) {
+    std::string j = "{\"asset\":{\"version\":\"2.0\"},\"buffers\":[{\"uri\":\"" + buffer_uri + "\",\"byteLength\":16}]";
+    if (!image_uri.empty()) j += ",\"images\":[{\"uri\":\"" + image_uri + "\"}]";
+    return j + "}";
+  };
+  auto q = [](const fs::path& p) { return "\"" + p.string() + "\""; };
+  auto run = [&](const std::string& name, const std::string& text) {
+    write(d / "asset" / name, text);
+    return im::test::run_cli("preview --animation " + q(d / "asset" / name) + " --teeth " + q(ds / "teeth.png") +
+                                 " --teeth-landmarks " + q(ds / "teeth-landmarks.json") + " --syllables " +
+                                 q(ds / "syllables.txt") + " --tongue-db " + q(ds / "tongue-db") + " --wall " +
+                                 q(ds / "wall.png") + " --size 64x48 --frames 0 --out " + q(d / "out"),
+                             d);
+  };
+  for (const auto& [name, text] : std::vector<std::pair<std::string, std::string>>{
+           {"dotdot.gltf", gltf("../outside.bin", "")},
+           {"percent.gltf", gltf("%2e%2e/outside.bin", "")},
+           {"link.gltf", gltf("link.bin", "")},
+           {"image.gltf", gltf("inside.bin", "../outside.png")}}) {
+    SCOPED_TRACE(name);
+    const auto r = run(name, text);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("outside the asset's folder"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(name), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(d / "out"));
+  }
+  // An absolute uri is joined to the folder by tinygltf, so it names no
+  // file there: refused too, in tinygltf's words.
+  auto r = run("absolute.gltf", gltf((d / "outside.bin").string(), ""));
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_FALSE(fs::exists(d / "out"));
+  // A buffer inside the folder is read (the file then fails for having no mesh, not for its uri).
+  r = run("inside.gltf", gltf("inside.bin", ""));
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.err.find("outside"), std::string::npos) << r.err;
+}

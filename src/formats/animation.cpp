@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <functional>
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
@@ -486,16 +487,70 @@ std::vector<unsigned char> read_bytes(const fs::path& path, const std::string& f
 
 // tinygltf's model of the bytes, images through the guard; checks the guard's
 // first refusal, then tinygltf's own verdict.
+// tinygltf's file access for buffer and image uris (issue 15): only files
+// inside the asset's own folder (after "..", links and percent-decoding);
+// no shell-style expansion of the path (tinygltf's default runs wordexp).
+struct FsGuard {
+  std::string file;
+  fs::path root;      // the asset's folder, canonical
+  std::string error;  // first refusal
+};
+void refuse_outside(FsGuard& g, const std::string& abs) {
+  if (g.error.empty())
+    g.error = where(g.file, "", "a uri names " + one_line(abs) + ", outside the asset's folder " + g.root.string() +
+                                    " (docs/reliability.md)");
+}
+bool fs_exists(const std::string& abs, void* user) {
+  FsGuard& g = *static_cast<FsGuard*>(user);
+  std::error_code ec;
+  const fs::path c = fs::weakly_canonical(fs::path(abs), ec);
+  if (ec || !fs::is_regular_file(c, ec)) return false;
+  if (!path_inside(g.root, c)) {
+    refuse_outside(g, abs);
+    return false;
+  }
+  return true;
+}
+std::string fs_expand(const std::string& path, void*) { return path; }
+bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& abs, void* user) {
+  FsGuard& g = *static_cast<FsGuard*>(user);
+  std::error_code ec;
+  const fs::path c = fs::weakly_canonical(fs::path(abs), ec);
+  if (ec || !path_inside(g.root, c)) {
+    refuse_outside(g, abs);
+    if (err) *err = "outside the asset's folder";
+    return false;
+  }
+  if (!fs::is_regular_file(c, ec)) {
+    if (err) *err = "no such file: " + abs;
+    return false;
+  }
+  std::ifstream in(c, std::ios::binary);
+  out->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return bool(in) || in.eof();
+}
+bool fs_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (err) *err = "writing is not allowed";
+  return false;
+}
+
 void parse_model(const std::vector<unsigned char>& bytes, bool is_glb, const fs::path& path, const std::string& file,
                  tinygltf::Model& model) {
   tinygltf::TinyGLTF loader;
   ImageGuard guard{file, ""};
   loader.SetImageLoader(&load_image_guarded, &guard);
+  FsGuard fsg{file, {}, ""};
+  {
+    std::error_code ec;
+    fsg.root = fs::weakly_canonical(fs::absolute(path.parent_path().empty() ? fs::path(".") : path.parent_path()), ec);
+  }
+  loader.SetFsCallbacks(tinygltf::FsCallbacks{&fs_exists, &fs_expand, &fs_read, &fs_write, &fsg});
   std::string err, warn;
   const std::string base_dir = path.parent_path().empty() ? "." : path.parent_path().string();
   const bool ok = is_glb ? loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base_dir)
                          : loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
                                                       unsigned(bytes.size()), base_dir);
+  if (!fsg.error.empty()) throw InputError(fsg.error);
   if (!guard.error.empty()) throw InputError(guard.error);
   if (!ok) throw InputError(where(file, "", "corrupt glTF: " + one_line(err.empty() ? "tinygltf failed" : err)));
 }
