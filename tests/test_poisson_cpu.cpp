@@ -335,11 +335,14 @@ TEST(PoissonRegion, AgreementBandStopsWhereFrameAndGuideAgree) {
           const int u = x + dx, v = y + dy;
           if (u >= 0 && v >= 0 && u < w && v < h && grown[size_t(v) * w + u]) next_to = true;
         }
-        if (next_to)
+        if (next_to) {
           ASSERT_TRUE(mismatch(p) <= tol || !covered[p] || x == 0 || y == 0 || x == w - 1 || y == h - 1)
               << "(" << x << "," << y << ")";
+        }
       }
-    if (tol >= 40) EXPECT_EQ(added, 0u);
+    if (tol >= 40) {
+      EXPECT_EQ(added, 0u);
+    }
     if (tol >= 10 && tol < 40) {
       // The ring and the strip joined (to the coverage's edge), nothing else.
       EXPECT_GT(added, 100u);

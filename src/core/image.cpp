@@ -76,13 +76,18 @@ Rgba8Image read_image(const fs::path& path) {
   return decode_file(path);
 }
 
+Rgba8Image read_image(const fs::path& path, const std::function<bool(const ImageSize&)>& accept) {
+  return accept(read_image_size(path)) ? decode_file(path) : Rgba8Image();
+}
+
 Rgba8Image read_image_sized(const fs::path& path, int expect_w, int expect_h) {
-  const ImageSize s = read_image_size(path);
-  if (s.width != expect_w || s.height != expect_h)
-    throw InputError(where(path.string(), "size",
-                           "expected " + std::to_string(expect_w) + "x" + std::to_string(expect_h) + ", got " +
-                               std::to_string(s.width) + "x" + std::to_string(s.height)));
-  return decode_file(path);
+  return read_image(path, [&](const ImageSize& s) {
+    if (s.width != expect_w || s.height != expect_h)
+      throw InputError(where(path.string(), "size",
+                             "expected " + std::to_string(expect_w) + "x" + std::to_string(expect_h) + ", got " +
+                                 std::to_string(s.width) + "x" + std::to_string(s.height)));
+    return true;
+  });
 }
 
 Rgba8Image decode_image(const uint8_t* bytes, size_t size, const std::string& name) {

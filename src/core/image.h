@@ -2,6 +2,7 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,10 @@ struct ImageSize {
   int width = 0, height = 0;
 };
 ImageSize read_image_size(const std::filesystem::path& path);
+// read_image with a look at the header before decoding: `accept` sees the
+// declared size (after the limits above); when it returns false nothing is
+// decoded and an empty image comes back. One header read either way.
+Rgba8Image read_image(const std::filesystem::path& path, const std::function<bool(const ImageSize&)>& accept);
 // read_image when the size is known: InputError "FILE: size: expected WxH,
 // got WxH" from the header, before decoding.
 Rgba8Image read_image_sized(const std::filesystem::path& path, int expect_w, int expect_h);

@@ -319,18 +319,20 @@ void load_images(const std::string& mp, Problems& p, MouthDb& db, const std::vec
   auto job = [&](size_t k) -> std::string {
     const size_t ek = entry_index[k];
     Rgba8Image img;
+    std::string wrong;  // a wrong size, seen in the header: refused before decoding
     try {
-      // The size from the header first: a wrong one is refused before decoding.
-      const ImageSize s = read_image_size(paths[k]);
-      if (sized && (s.width != db.width || s.height != db.height))
-        return where(mp, entry_field(ek, "file"),
-                     "image " + paths[k].string() + " has the wrong size: expected " + std::to_string(db.width) + "x" +
-                         std::to_string(db.height) + ", got " + std::to_string(s.width) + "x" +
-                         std::to_string(s.height));
-      img = read_image(paths[k]);
+      img = read_image(paths[k], [&](const ImageSize& s) {
+        if (sized && (s.width != db.width || s.height != db.height))
+          wrong = where(mp, entry_field(ek, "file"),
+                        "image " + paths[k].string() + " has the wrong size: expected " + std::to_string(db.width) +
+                            "x" + std::to_string(db.height) + ", got " + std::to_string(s.width) + "x" +
+                            std::to_string(s.height));
+        return wrong.empty();
+      });
     } catch (const InputError& e) {
       return where(mp, entry_field(ek, "file"), "cannot load image (" + one_line(e.what()) + ")");
     }
+    if (!wrong.empty()) return wrong;
     if (store) std::copy(img.px.begin(), img.px.end(), db.rgba.begin() + std::ptrdiff_t(k * bytes));
     return {};
   };

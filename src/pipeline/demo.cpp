@@ -138,8 +138,7 @@ std::vector<Remedy> remedies() {
 
 Rgba8Image remedies_sheet(const Rgba8Image& crop, const std::vector<uint8_t>& mask, const std::vector<uint8_t>& ids,
                           Detailer& det, int frame) {
-  std::vector<uint8_t> teeth(ids.size(), 0);
-  for (size_t i = 0; i < ids.size(); ++i) teeth[i] = (ids[i] == 2 || ids[i] == 3) && mask[i] > 127 ? 255 : 0;
+  const std::vector<uint8_t> teeth = tooth_pixels(ids, mask);
   const std::vector<Remedy> rs = remedies();
   // The mask's bounding box, padded, at 3x.
   int x0 = crop.width, y0 = crop.height, x1 = -1, y1 = -1;

@@ -92,13 +92,14 @@ void run_detail(const DetailJob& a, const Say& say) {
   const DetailOptions& opt = a.options;
   for (size_t i = 0; i < frames.size(); ++i) {
     const fs::path& f = frames[i];
-    const ImageSize fs_ = read_image_size(f);  // from the header: refused before decoding
-    if (fs_.width != db.width || fs_.height != db.height)
-      throw InputError(where(f.string(), "size",
-                             "expected " + std::to_string(db.width) + "x" + std::to_string(db.height) +
-                                 " (the mouth database's size), got " + std::to_string(fs_.width) + "x" +
-                                 std::to_string(fs_.height)));
-    const Rgba8Image frame = read_image(f);
+    const Rgba8Image frame = read_image(f, [&](const ImageSize& s) {  // refused from the header, before decoding
+      if (s.width != db.width || s.height != db.height)
+        throw InputError(where(f.string(), "size",
+                               "expected " + std::to_string(db.width) + "x" + std::to_string(db.height) +
+                                   " (the mouth database's size), got " + std::to_string(s.width) + "x" +
+                                   std::to_string(s.height)));
+      return true;
+    });
     const std::vector<uint8_t> mask =
         mask_dir ? read_mask(a.mask / f.filename(), db.width, db.height) : shared_mask;
     // With --ids, the teeth are the ids' (2-3 in the mask); read before anything is written.
@@ -123,13 +124,7 @@ void run_detail(const DetailJob& a, const Say& say) {
                      st.gpu_ms, out_path.c_str()));
     // Fidelity to the input's own teeth (pipeline/fidelity.h; a real frame
     // has no object ids: its bright, unsaturated mask pixels count as teeth).
-    std::vector<uint8_t> teeth;
-    if (ids.empty()) {
-      teeth = bright_teeth(frame, mask);
-    } else {
-      teeth.assign(ids.size(), 0);
-      for (size_t k = 0; k < ids.size(); ++k) teeth[k] = (ids[k] == 2 || ids[k] == 3) && mask[k] > 127 ? 255 : 0;
-    }
+    const std::vector<uint8_t> teeth = ids.empty() ? bright_teeth(frame, mask) : tooth_pixels(ids, mask);
     const Fidelity fd = fidelity_over(frame, out, teeth, mask);
     if (fd.output.pixels > 0)
       tell(say, format("[%zu/%zu] %s: teeth (%lld px): dE76 %.1f, dL* %+.1f, da* %+.1f; seam x%.2f", i + 1,

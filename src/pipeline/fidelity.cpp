@@ -88,9 +88,7 @@ Fidelity fidelity(const Rgba8Image& raster, const Rgba8Image& output, const std:
   const size_t n = size_t(raster.width) * raster.height;
   if (output.width != raster.width || output.height != raster.height || ids.size() != n || mask.size() != n)
     throw InputError("fidelity: the raster, the output, the ids and the mask differ in size");
-  std::vector<uint8_t> teeth(n, 0);
-  for (size_t i = 0; i < n; ++i) teeth[i] = (ids[i] == 2 || ids[i] == 3) && mask[i] > 127 ? 255 : 0;
-  return fidelity_over(raster, output, teeth, mask, photo);
+  return fidelity_over(raster, output, tooth_pixels(ids, mask), mask, photo);
 }
 
 Fidelity fidelity_over(const Rgba8Image& raster, const Rgba8Image& output, const std::vector<uint8_t>& teeth,
@@ -191,8 +189,7 @@ ColourBreakdown colour_breakdown(const Rgba8Image& query, const std::vector<uint
   if (mask.size() != n || ids.size() != n || output.width != W || output.height != H || db.width != W ||
       db.height != H)
     throw InputError("colour_breakdown: the query, mask, ids, output and database differ in size");
-  std::vector<uint8_t> teeth(n, 0);
-  for (size_t i = 0; i < n; ++i) teeth[i] = (ids[i] == 2 || ids[i] == 3) && mask[i] > 127 ? 255 : 0;
+  const std::vector<uint8_t> teeth = tooth_pixels(ids, mask);
   ColourBreakdown b;
   std::vector<uint8_t> covered;
   const Rgba8Image blend = blend_patches_cpu(query, db, nnf, &covered, opt.shift_patches);

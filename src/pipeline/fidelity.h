@@ -58,6 +58,16 @@ struct Fidelity {
 Fidelity fidelity(const Rgba8Image& raster, const Rgba8Image& output, const std::vector<uint32_t>& ids,
                   const std::vector<uint8_t>& mask, const LabMean& photo);
 
+// The tooth pixels of a frame with object ids (preview/scene.h: 2 and 3,
+// the two rows) inside the mask (> 127): 255 there, else 0. `ids` one value
+// a pixel (uint8_t or uint32_t).
+template <class Id>
+std::vector<uint8_t> tooth_pixels(const std::vector<Id>& ids, const std::vector<uint8_t>& mask) {
+  std::vector<uint8_t> t(ids.size(), 0);
+  for (size_t i = 0; i < ids.size() && i < mask.size(); ++i) t[i] = (ids[i] == 2 || ids[i] == 3) && mask[i] > 127 ? 255 : 0;
+  return t;
+}
+
 // The same over a given selection of tooth pixels (`teeth` > 127).
 Fidelity fidelity_over(const Rgba8Image& raster, const Rgba8Image& output, const std::vector<uint8_t>& teeth,
                        const std::vector<uint8_t>& mask, const LabMean& photo = {});

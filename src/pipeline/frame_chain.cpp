@@ -127,26 +127,19 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
   const Grid g = Grid::for_size(m.W, m.H);
   const std::vector<PatchPos> queries = searched_patches(g, cmask.data());
   res.detail.searched = queries.size();
-  std::vector<uint8_t> omega;
+  // The patches' coverage and Omega; poisson_agree grows Omega where the
+  // crop and the blend disagree, so those two are read back after the blend
+  // (one more submit) and Omega made there by the Detailer's own rule
+  // (detail/detail.h detail_region).
+  const bool agree = opt.seamless && opt.poisson_agree >= 0;
+  std::vector<uint8_t> covered, omega;
   if (opt.seamless) {
-    std::vector<uint8_t> covered(size_t(m.W) * m.H, 0);
+    covered.assign(size_t(m.W) * m.H, 0);
     for (const PatchPos& q : queries)
       for (int y = kStride * q.row; y < kStride * q.row + kPatch; ++y)
         std::fill_n(covered.begin() + std::ptrdiff_t(size_t(y) * m.W + size_t(kStride * q.col)), kPatch, uint8_t(1));
-    omega = seamless_region_band(m.W, m.H, cmask, covered, opt.poisson_band);
+    if (!agree) omega = seamless_region_band(m.W, m.H, cmask, covered, opt.poisson_band);
   }
-  // poisson_agree grows Omega where the crop and the blend disagree: those
-  // two are read back after the blend (one more submit) and Omega made on
-  // the host by the Detailer's own rule (detail/detail.h detail_region).
-  const bool agree = opt.seamless && opt.poisson_agree >= 0;
-  std::vector<uint8_t> covered_agree;
-  if (agree) covered_agree = [&] {
-    std::vector<uint8_t> c(size_t(m.W) * m.H, 0);
-    for (const PatchPos& q : queries)
-      for (int y = kStride * q.row; y < kStride * q.row + kPatch; ++y)
-        std::fill_n(c.begin() + std::ptrdiff_t(size_t(y) * m.W + size_t(kStride * q.col)), kPatch, uint8_t(1));
-    return c;
-  }();
 
   using Warp = composite::VkMouthWarp;
   m.fit(m.raster, Warp::image_bytes(w, h));
@@ -183,7 +176,7 @@ FrameChain::Result FrameChain::run(const Rgba8Image& raster, const std::vector<u
       r.read_back(m.crop, crop.px.data(), crop.px.size());
       r.read_back(m.blended, blended.px.data(), blended.px.size());
       r.submit();
-      omega = detail_region(crop, blended, cmask, covered_agree, opt);
+      omega = detail_region(crop, blended, cmask, covered, opt);
     }
     if (opt.seamless) {
       VkPoissonStats ps;

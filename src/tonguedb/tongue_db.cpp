@@ -314,18 +314,20 @@ void check_files(const fs::path& dir, const std::string& mp, Parsed& parsed, Pro
     if (!readable[e]) return {};
     const Entry& en = parsed.entries[e];
     Rgba8Image img;
+    std::string wrong;  // a wrong size, seen in the header: refused before decoding
     try {
-      // The size from the header first: a wrong one is refused before decoding.
-      const ImageSize s = read_image_size(paths[e]);
-      if (size_known && (s.width != db.width || s.height != db.height))
-        return where(mp, en.field,
-                     "image " + paths[e].string() + " is " + std::to_string(s.width) + "x" +
-                         std::to_string(s.height) + ", expected " + std::to_string(db.width) + "x" +
-                         std::to_string(db.height) + " (the manifest's width x height)");
-      img = read_image(paths[e]);
+      img = read_image(paths[e], [&](const ImageSize& s) {
+        if (size_known && (s.width != db.width || s.height != db.height))
+          wrong = where(mp, en.field,
+                        "image " + paths[e].string() + " is " + std::to_string(s.width) + "x" +
+                            std::to_string(s.height) + ", expected " + std::to_string(db.width) + "x" +
+                            std::to_string(db.height) + " (the manifest's width x height)");
+        return wrong.empty();
+      });
     } catch (const InputError& ex) {
       return where(mp, en.field, "cannot load image (" + one_line(ex.what()) + ")");
     }
+    if (!wrong.empty()) return wrong;
     bool tongue = false;
     for (size_t i = 3; i < img.px.size(); i += 4)
       if (img.px[i] >= kTongueAlphaMin) {
