@@ -10,6 +10,22 @@ endif()
 
 option(INNERMOUTH_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 option(INNERMOUTH_NATIVE "Compile the CPU paths for the build machine (-march=native)" OFF)
+# Sanitizers for every target of ours, e.g. -DINNERMOUTH_SANITIZE=address,undefined
+# (docs/reliability.md): any report ends the process with an error.
+set(INNERMOUTH_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for every target (empty: none)")
+# libFuzzer harnesses (fuzz/*.cpp -> build/fuzz_<name>); needs clang. The
+# layers get coverage instrumentation, the harnesses libFuzzer's main.
+option(INNERMOUTH_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang only)" OFF)
+if(INNERMOUTH_SANITIZE)
+  add_compile_options(-fsanitize=${INNERMOUTH_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${INNERMOUTH_SANITIZE})
+endif()
+if(INNERMOUTH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "INNERMOUTH_FUZZ needs clang (cmake -DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_package(Vulkan REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs photo calib3d)
@@ -49,7 +65,8 @@ endforeach()
 add_library(innermouth_warnings INTERFACE)
 # -Wno-restrict: GCC 12 reports a false -Wrestrict on std::string operator+ at
 # -O2/-O3 (GCC bug 105329); it fires in several files on ordinary concatenation.
-target_compile_options(innermouth_warnings INTERFACE -Wall -Wextra -Wno-missing-field-initializers -Wno-restrict)
+target_compile_options(innermouth_warnings INTERFACE -Wall -Wextra -Wno-missing-field-initializers
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 
 # --- Shaders: GLSL -> SPIR-V in the build tree -> embedded C++ arrays --------
 file(GLOB SHADER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.comp
@@ -154,6 +171,24 @@ add_executable(seamless_compare ${CMAKE_SOURCE_DIR}/tools/seamless_compare.cpp)
 target_link_libraries(seamless_compare PRIVATE im_detail innermouth_warnings)
 set_target_properties(seamless_compare PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+if(INNERMOUTH_FUZZ)
+  file(GLOB FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/fuzz/*.cpp)
+  add_custom_target(fuzzers)
+  foreach(src ${FUZZ_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE im_core im_pack im_formats im_phonetics im_mouthdb im_tonguedb innermouth_warnings)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+    add_dependencies(fuzzers ${name})
+  endforeach()
+  # The seed corpora, written from the synthetic speaker (tools/fuzz.sh).
+  add_executable(innermouth-fuzz-seeds ${CMAKE_SOURCE_DIR}/fuzz/seeds/make_seeds.cpp)
+  target_link_libraries(innermouth-fuzz-seeds PRIVATE im_synth innermouth_warnings)
+  set_target_properties(innermouth-fuzz-seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  add_dependencies(fuzzers innermouth-fuzz-seeds)
+endif()
+
 if(INNERMOUTH_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -165,4 +200,35 @@ if(INNERMOUTH_BUILD_TESTS)
     INNERMOUTH_CLI="$<TARGET_FILE:innermouth>" INNERMOUTH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(innermouth-tests innermouth)
   gtest_discover_tests(innermouth-tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+  # The tests of the host layers alone (no Vulkan, no detail layer, no CLI):
+  # what the sanitizer tree builds and runs in CI (docs/reliability.md).
+  set(HOST_TESTS core_util syllables timings planner tongue_db synth_mouth head_gltf teeth_photo teeth_extract
+                 rig teeth_model)
+  list(TRANSFORM HOST_TESTS PREPEND ${CMAKE_SOURCE_DIR}/tests/test_)
+  list(TRANSFORM HOST_TESTS APPEND .cpp)
+  add_executable(innermouth-host-tests EXCLUDE_FROM_ALL ${CMAKE_SOURCE_DIR}/tests/main.cpp ${HOST_TESTS})
+  target_link_libraries(innermouth-host-tests PRIVATE im_core im_pack im_formats im_phonetics im_mouthdb im_tonguedb
+                        im_synth im_teeth im_model GTest::gtest innermouth_warnings)
+  target_compile_definitions(innermouth-host-tests PRIVATE INNERMOUTH_HOST_TESTS INNERMOUTH_CLI=""
+                             INNERMOUTH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  set_target_properties(innermouth-host-tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+  # In the normal tree, ctest also runs the sanitizer tree's checks
+  # (build-san/, clang with ASan and UBSan; tools/setup.sh builds it): the
+  # host tests, and every fuzz harness for 20 s on its seeds and the corpus
+  # it has found so far.
+  if(NOT INNERMOUTH_SANITIZE AND NOT INNERMOUTH_FUZZ)
+    add_test(NAME sanitized.build COMMAND bash ${CMAKE_SOURCE_DIR}/tools/fuzz.sh --prepare)
+    set_tests_properties(sanitized.build PROPERTIES FIXTURES_SETUP sanitized TIMEOUT 1800)
+    add_test(NAME sanitized.host-tests COMMAND bash ${CMAKE_SOURCE_DIR}/tools/sanitized_tests.sh)
+    set_tests_properties(sanitized.host-tests PROPERTIES FIXTURES_REQUIRED sanitized TIMEOUT 1200)
+    file(GLOB FUZZ_HARNESSES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/fuzz/fuzz_*.cpp)
+    foreach(src ${FUZZ_HARNESSES})
+      get_filename_component(name ${src} NAME_WE)
+      string(REPLACE "fuzz_" "" target ${name})
+      add_test(NAME fuzz.smoke.${target} COMMAND bash ${CMAKE_SOURCE_DIR}/tools/fuzz.sh ${target} 20)
+      set_tests_properties(fuzz.smoke.${target} PROPERTIES FIXTURES_REQUIRED sanitized TIMEOUT 300)
+    endforeach()
+  endif()
 endif()

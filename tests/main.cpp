@@ -8,6 +8,7 @@
 
 #include "test_support.h"
 
+#ifndef INNERMOUTH_HOST_TESTS
 namespace im::test {
 vk::Context& ctx() {
   static std::unique_ptr<vk::Context> c = [] {
@@ -42,6 +43,7 @@ const std::filesystem::path& render_dataset() {
   return dir;
 }
 }  // namespace im::test
+#endif
 
 int main(int argc, char** argv) {
   // Report every validation message, not only the first 10 of a kind.

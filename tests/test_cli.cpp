@@ -182,8 +182,8 @@ TEST_F(CliTest, NoHalfWrittenFilesAfterAFailure) {
                  " -q --out " + tmp("seq2-out"));
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("b.png"), std::string::npos) << r.err;
-  for (const auto& e : fs::directory_iterator(dir_ / "seq2-out"))
-    EXPECT_EQ(e.path().filename(), "a.png") << "unexpected file " << e.path();
+  // All or nothing (issue 15): not even a.png, done before b.png failed.
+  EXPECT_FALSE(fs::exists(dir_ / "seq2-out"));
 }
 
 TEST_F(CliTest, DevicesListsLavapipeOrAnother) {

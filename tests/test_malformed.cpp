@@ -179,7 +179,8 @@ TEST(Malformed, FrameNumbersPastTheLimitAreRefused) {
     EXPECT_EQ(r.code, 1) << r.err;
     EXPECT_EQ(lines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find((d / c.file).string()), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("999999"), std::string::npos) << r.err;
+    // The frame limit, or the TextGrid's own time limit (1,000,000 s) before it.
+    EXPECT_TRUE(r.err.find("999999") != std::string::npos || r.err.find("1000000 s") != std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(d / "plan.json"));
   }
   // The last frame allowed plans.

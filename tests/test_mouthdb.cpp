@@ -407,7 +407,7 @@ TEST_F(MouthDbManifest, MissingImage) {
 
 TEST_F(MouthDbManifest, CorruptImage) {
   write_file(dir / "000002.png", "\x89PNG\r\n\x1a\n this is not really a png");
-  expect_error(dir, {"manifest.json", "images[2].file", "000002.png", "cannot decode"});
+  expect_error(dir, {"manifest.json", "images[2].file", "000002.png", "truncated PNG"});
 }
 
 TEST_F(MouthDbManifest, TruncatedImage) {

@@ -22,12 +22,17 @@
 #include <vector>
 
 #include "core/error.h"
-#include "detail/grid.h"
 #include "formats/animation.h"
 #include "mouthdb/mouth_db.h"
 #include "synth/head_gltf.h"
 #include "synth/rng.h"
+// INNERMOUTH_HOST_TESTS: the tests of the host layers alone
+// (innermouth-host-tests, built in the sanitizer tree), without Vulkan, the
+// detail layer or the CLI.
+#ifndef INNERMOUTH_HOST_TESTS
+#include "detail/grid.h"
 #include "vk/context.h"
+#endif
 
 namespace im::test {
 
@@ -188,6 +193,7 @@ inline std::string png_declaring(uint32_t w, uint32_t h) {
   return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR", ihdr) + chunk("IDAT", idat) + chunk("IEND", "");
 }
 
+#ifndef INNERMOUTH_HOST_TESTS
 // The process-wide context, created on first use with Validation::Required.
 vk::Context& ctx();
 // One synthetic dataset (make-dataset, 40 mouth images, 1 subject) for every
@@ -207,10 +213,13 @@ class VkTest : public ::testing::Test {
   int errors_before_ = 0;
 };
 
+#endif  // INNERMOUTH_HOST_TESTS
+
 // Deterministic noise bytes (synth/rng.h): fast enough for the 794 MB
 // databases of the N = 4,096 tests.
 inline std::vector<uint8_t> noise(size_t bytes, uint64_t seed) { return synth::noise_bytes(bytes, seed); }
 
+#ifndef INNERMOUTH_HOST_TESTS
 // A nearest-neighbour field entry as text, for failure messages.
 inline std::string describe(const NnfEntry& e) {
   return "{" + std::to_string(e.col) + "," + std::to_string(e.row) + " -> img " + std::to_string(e.image) + " @" +
@@ -260,5 +269,7 @@ inline std::vector<uint8_t> ellipse_mask(int w, int h, double cx, double cy, dou
     }
   return m;
 }
+
+#endif  // INNERMOUTH_HOST_TESTS
 
 }  // namespace im::test

@@ -688,7 +688,7 @@ TEST_F(TongueDbBad, ImageProblemsAllReported) {
 
   const auto lines = check(dir);
   expect_reported(lines, {"combinations[10].in[0]", "c010", "in-00.png", "no such file"});
-  expect_reported(lines, {"combinations[11].peak[0]", "c011", "peak-00.png", "cannot decode"});
+  expect_reported(lines, {"combinations[11].peak[0]", "c011", "peak-00.png", "truncated PNG"});
   expect_reported(lines, {"combinations[12].out[0]", "c012", "out-00.png", "cannot decode"});
   expect_reported(lines, {"combinations[13].in[0]", "c013", "is 17x12, expected 16x12"});
   expect_reported(lines, {"combinations[14].peak[0]", "c014", "no tongue pixels", "alpha > 127"});

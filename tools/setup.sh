@@ -18,7 +18,8 @@ PACKAGES=(
   libavformat-dev libavcodec-dev libavutil-dev libswscale-dev libswresample-dev ffmpeg
   opencv-doc  # examples/data/Megamind.avi: a real video with speech (tests/test_video_decode.cpp)
   slurm-wlm munge  # tests/test_farm.cpp starts its own Slurm (tests/farm/slurm_local.sh)
-  time  # /usr/bin/time: peak memory of refused inputs (tests/test_malformed.cpp)
+  time  # /usr/bin/time: peak memory of refused inputs (tests/test_malformed.cpp, tests/test_corpus.cpp)
+  clang libclang-rt-14-dev  # the sanitizer tree and the libFuzzer harnesses (tools/fuzz.sh, docs/reliability.md)
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

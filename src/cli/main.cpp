@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -53,7 +54,8 @@ std::function<void(const std::string&)> say_unless(bool quiet) {
 }
 }  // namespace im::cli
 
-int main(int argc, char** argv) {
+namespace {
+int real_main(int argc, char** argv) {
   CLI::App app{
       "innermouth: photorealistic 3D inner mouth for speech animations (Kawai et al. 2015).\n"
       "Exit codes: 0 ok, 1 bad input or failure, 2 bad arguments, 3 no usable Vulkan device."};
@@ -182,9 +184,49 @@ int main(int argc, char** argv) {
   } catch (const vk::VulkanError& e) {
     std::fprintf(stderr, "innermouth: %s\n", e.what());
     return kExitDevice;
+  } catch (const std::bad_alloc&) {
+    // Out of memory may have unwound through C code (the Vulkan loader, a
+    // layer) holding its locks: exit without the libraries' destructors,
+    // which would wait on them for ever. Our own clean-up ran while unwinding.
+    std::fputs("innermouth: out of memory\n", stderr);
+    std::fflush(nullptr);
+    std::_Exit(kExitInput);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "innermouth: error: %s\n", e.what());
     return kExitInput;
   }
   return kExitOk;
+}
+}  // namespace
+
+// Anything that escapes the commands' own handlers (the argument parser
+// running out of memory, say) still ends as one line and exit 1.
+int main(int argc, char** argv) {
+  // An exception where none may pass (a library destructor that allocates,
+  // as nlohmann::json's does, running out of memory) would end in
+  // std::terminate's two lines and SIGABRT: one line and exit 1 instead.
+  // Nothing unwinds, so a staging folder stays; the next run removes it.
+  std::set_terminate([] {
+    const char* what = "internal error";
+    if (std::exception_ptr e = std::current_exception()) {
+      try {
+        std::rethrow_exception(e);
+      } catch (const std::bad_alloc&) {
+        what = "out of memory";
+      } catch (...) {
+      }
+    }
+    std::fprintf(stderr, "innermouth: %s\n", what);
+    std::_Exit(1);
+  });
+  try {
+    return real_main(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::fputs("innermouth: out of memory\n", stderr);
+    std::fflush(nullptr);
+    std::_Exit(1);  // as above
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "innermouth: error: %s\n", e.what());
+  }
+  return 1;
 }

@@ -75,8 +75,9 @@ void write_grey_atomic(const std::filesystem::path& path, int width, int height,
 void write_grey16_atomic(const std::filesystem::path& path, int width, int height, const uint16_t* grey);
 
 // The temporary name the write_*_atomic functions use beside `path`:
-// NAME.tmp-PID.EXT (the extension kept, so format-by-extension writers work;
-// image_files_in skips such names). For other writers of whole files.
+// .NAME.tmp-PID.EXT (hidden; the extension kept, so format-by-extension
+// writers work; image_files_in skips such names, and remove_stale_leftovers
+// in core/staged_dir.h a killed run's). For other writers of whole files.
 std::filesystem::path temp_beside(const std::filesystem::path& path);
 
 // Writes text the same way (temp + rename).

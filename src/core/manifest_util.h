@@ -12,6 +12,8 @@
 #include <thread>
 #include <vector>
 
+#include "core/parallel.h"
+
 namespace im {
 
 // Control characters (a parser's "last read" token, odd file names) become
@@ -76,6 +78,8 @@ std::vector<std::string> parallel_errors(size_t n, bool stop_at_first, Job job) 
       std::string e;
       try {
         e = job(i);
+      } catch (const std::bad_alloc&) {
+        throw;  // not the file's fault: out of memory ends the run (run_threads rethrows it)
       } catch (const std::exception& ex) {
         e = one_line(ex.what());
         if (e.empty()) e = "unexpected error";
@@ -90,14 +94,7 @@ std::vector<std::string> parallel_errors(size_t n, bool stop_at_first, Job job) 
       }
     }
   };
-  if (nt == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> th;
-    th.reserve(nt);
-    for (unsigned t = 0; t < nt; ++t) th.emplace_back(worker);
-    for (auto& x : th) x.join();
-  }
+  run_threads(int(nt), [&](int) { worker(); });
   return err;
 }
 

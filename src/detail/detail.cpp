@@ -43,10 +43,13 @@ Detailer::Detailer(vk::Context* ctx, const MouthDb& db, Backend backend, SearchM
     if (search != SearchMode::Exhaustive) {
       try {
         m.gpu->use_bounds(patch_bounds_of(db));
-      } catch (const std::exception&) {
+      } catch (const std::invalid_argument&) {
         // Beyond the tables' limits (more than 65,535 images, or than the
         // device's texel buffers hold): auto searches by brute force;
-        // pruned, asked for explicitly, reports why.
+        // pruned, asked for explicitly, reports why. Anything else (a lost
+        // device, no memory) ends the run: it is not a limit.
+        if (search == SearchMode::Pruned) throw;
+      } catch (const PruneLimitError&) {
         if (search == SearchMode::Pruned) throw;
       }
     }

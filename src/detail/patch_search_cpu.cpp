@@ -70,6 +70,7 @@
 #define IM_X86 0
 #endif
 
+#include "core/parallel.h"
 #include "detail/patch_search.h"
 
 namespace im {
@@ -497,20 +498,8 @@ void pick_kernels(Isa isa, Kernel (&k)[kWin]) {
   }
 }
 
-// Runs f(t) for t in [0, n) on up to n threads, the calling thread being
-// thread 0. Every user pulls its work from a shared atomic counter, so if the
-// system refuses to start a thread the others just do its share.
-template <class F>
-void run_threads(int n, F&& f) {
-  std::vector<std::thread> pool;
-  try {
-    pool.reserve(size_t(std::max(0, n - 1)));
-    for (int t = 1; t < n; ++t) pool.emplace_back(f, t);
-  } catch (...) {
-  }
-  f(0);
-  for (std::thread& th : pool) th.join();
-}
+// run_threads (core/parallel.h): f(t) for t in [0, n), the calling thread
+// being thread 0, an exception in any rethrown here.
 
 // Lexicographic (cost, image, row, col): the order of the naive loops.
 bool better(const NnfEntry& a, const NnfEntry& b) {

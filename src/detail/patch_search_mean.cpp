@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/parallel.h"
 #include "detail/patch_search.h"
 
 namespace im {
@@ -169,10 +170,7 @@ std::vector<NnfEntry> patch_search_mean_removed(const MouthDbView& db, const uin
       }
     }
   };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < nthreads; ++t) pool.emplace_back(work, t);
-  work(0);
-  for (std::thread& th : pool) th.join();
+  run_threads(nthreads, work);
   std::vector<NnfEntry> out = std::move(best[0]);
   for (int t = 1; t < nthreads; ++t)
     for (size_t k = 0; k < nq; ++k)

@@ -314,12 +314,12 @@ struct VkPatchSearch::Impl {
     if (b.count() != N || b.grid().width != W || b.grid().height != H)
       throw std::invalid_argument("VkPatchSearch::use_bounds: the bound table is not this database's");
     if (chunks.size() > PS_PRUNE_MAX_CHUNKS)
-      throw vk::VulkanError("Vulkan: the pruned search reads at most " + std::to_string(PS_PRUNE_MAX_CHUNKS) +
+      throw PruneLimitError("Vulkan: the pruned search reads at most " + std::to_string(PS_PRUNE_MAX_CHUNKS) +
                             " database chunks; this database has " + std::to_string(chunks.size()));
     const auto& lim = ctx.props().limits;
     const size_t order_bytes = PatchBounds::order_bytes_for(W, H, N), cell_bytes = PatchBounds::cell_bytes_for(W, H, N);
     if (order_bytes / 4 > lim.maxTexelBufferElements || cell_bytes / 4 > lim.maxTexelBufferElements)
-      throw vk::VulkanError("Vulkan: the bound table exceeds maxTexelBufferElements (" +
+      throw PruneLimitError("Vulkan: the bound table exceeds maxTexelBufferElements (" +
                             std::to_string(lim.maxTexelBufferElements) + ")");
     auto p = std::make_unique<Pruning>();
     if (pr) {  // a new table (or fraction): the kernels stay

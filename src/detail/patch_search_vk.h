@@ -13,6 +13,7 @@
 #include "detail/patch_bounds.h"
 #include "detail/patch_search_pruned.h"
 #include "mouthdb/mouth_db.h"
+#include "vk/check.h"
 
 namespace im {
 namespace vk {
@@ -33,6 +34,14 @@ struct VkSearchTiming {
 // Default share of a query's candidates above which its window is left to
 // the brute-force kernel on Vulkan (docs/detail.md, "Pruned search").
 constexpr double kVkDenseFraction = 0.02;
+
+// The pruned search's tables do not fit this database or device (use_bounds):
+// the caller may search by brute force instead. Any other error (a lost
+// device, no memory) is not this and must not be taken for it.
+class PruneLimitError : public vk::VulkanError {
+ public:
+  using vk::VulkanError::VulkanError;
+};
 
 class VkPatchSearch {
  public:

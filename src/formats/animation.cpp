@@ -83,10 +83,11 @@ bool load_image_guarded(tinygltf::Image* image, const int idx, std::string* err,
   std::string kind;
   if (!bytes || size <= 0 || !header_size(bytes, size, w, h, kind))
     return refuse("expected a PNG or JPEG image");
-  if (w <= 0 || h <= 0 || w > kMaxImageSide || h > kMaxImageSide || w * h > kMaxImagePixels)
+  // A face texture of 8192 a side (256 MB of RGBA) is the largest taken.
+  constexpr int64_t kMaxTextureSide = 8192;
+  if (w <= 0 || h <= 0 || w > kMaxTextureSide || h > kMaxTextureSide)
     return refuse(kind + " declares " + std::to_string(w) + "x" + std::to_string(h) + " pixels; at most " +
-                  std::to_string(kMaxImageSide) + " a side and " + std::to_string(kMaxImagePixels) +
-                  " pixels are accepted");
+                  std::to_string(kMaxTextureSide) + " a side is accepted for a texture");
   Rgba8Image rgba;
   try {
     rgba = decode_image(bytes, size_t(size), kind);
@@ -320,6 +321,71 @@ void check_views(const json& j, const std::string& file) {
   }
 }
 
+// Morph weights are blend factors, usually in [0, 1]; a larger one (1e30)
+// only throws the mesh away. And the animation's length: at most the
+// syllable files' frame limit at 30 fps.
+constexpr double kMaxMorphWeight = 1000;
+const char* const beyond_weight = "; at most 1000 in magnitude";
+constexpr double kMaxAnimationSeconds = 999999.0 / 30;
+
+// Every accessor's fields of the right kind and range, from the JSON, so a
+// broken one is named as itself (not later as the landmarks it moves):
+// bufferView (when given) an index of one, byteOffset non-negative, count at
+// least 1 and at most 2^25, a known componentType and type, a sparse count
+// from 1 to count. tinygltf would wrap a negative byteOffset round.
+void check_accessors(const json& j, const std::string& file) {
+  if (!j.contains("accessors")) return;
+  const json& as = j["accessors"];
+  if (!as.is_array()) throw InputError(where(file, "accessors", "expected an array of objects"));
+  const size_t views = j.contains("bufferViews") && j["bufferViews"].is_array() ? j["bufferViews"].size() : 0;
+  auto index = [&](const json& o, const char* key, const std::string& f, size_t n, bool required) {
+    if (!o.contains(key)) {
+      if (required) throw InputError(where(file, f + "." + key, "missing"));
+      return;
+    }
+    const json& v = o[key];
+    if (!v.is_number_unsigned() || v.get<uint64_t>() >= n)
+      throw InputError(where(file, f + "." + key, "expected a bufferView index below " + std::to_string(n) +
+                                                      ", got " + describe(v)));
+  };
+  auto unsigned_at_most = [&](const json& o, const char* key, const std::string& f, uint64_t lo, uint64_t hi) {
+    const json& v = o[key];
+    if (!v.is_number_unsigned() || v.get<uint64_t>() < lo || v.get<uint64_t>() > hi)
+      throw InputError(where(file, f + "." + key, "expected an integer from " + std::to_string(lo) + " to " +
+                                                      std::to_string(hi) + ", got " + describe(v)));
+  };
+  static const std::set<int> kComponents = {5120, 5121, 5122, 5123, 5125, 5126};
+  static const std::set<std::string> kTypes = {"SCALAR", "VEC2", "VEC3", "VEC4", "MAT2", "MAT3", "MAT4"};
+  for (size_t i = 0; i < as.size(); ++i) {
+    const std::string f = "accessors[" + std::to_string(i) + "]";
+    const json& a = as[i];
+    if (!a.is_object()) throw InputError(where(file, f, "expected an object"));
+    index(a, "bufferView", f, views, false);
+    if (a.contains("byteOffset")) unsigned_at_most(a, "byteOffset", f, 0, uint64_t(1) << 32);
+    if (!a.contains("count")) throw InputError(where(file, f + ".count", "missing"));
+    unsigned_at_most(a, "count", f, 1, uint64_t(1) << 25);
+    if (!a.contains("componentType") || !a["componentType"].is_number_integer() ||
+        !kComponents.count(a["componentType"].get<int>()))
+      throw InputError(where(file, f + ".componentType", "expected 5120-5123, 5125 or 5126"));
+    if (!a.contains("type") || !a["type"].is_string() || !kTypes.count(a["type"].get<std::string>()))
+      throw InputError(where(file, f + ".type", "expected SCALAR, VEC2, VEC3, VEC4, MAT2, MAT3 or MAT4"));
+    if (a.contains("sparse")) {
+      const json& sp = a["sparse"];
+      const std::string sf = f + ".sparse";
+      if (!sp.is_object() || !sp.contains("count") || !sp.contains("indices") || !sp.contains("values") ||
+          !sp["indices"].is_object() || !sp["values"].is_object())
+        throw InputError(where(file, sf, "expected count, indices and values"));
+      unsigned_at_most(sp, "count", sf, 1, a["count"].get<uint64_t>());
+      index(sp["indices"], "bufferView", sf + ".indices", views, true);
+      index(sp["values"], "bufferView", sf + ".values", views, true);
+      if (sp["indices"].contains("byteOffset")) unsigned_at_most(sp["indices"], "byteOffset", sf + ".indices", 0, uint64_t(1) << 32);
+      if (sp["values"].contains("byteOffset")) unsigned_at_most(sp["values"], "byteOffset", sf + ".values", 0, uint64_t(1) << 32);
+    } else if (!a.contains("bufferView")) {
+      throw InputError(where(file, f + ".bufferView", "missing, and no sparse values: every element would be zero"));
+    }
+  }
+}
+
 glm::quat to_quat(const glm::vec4& v) { return glm::quat(v.w, v.x, v.y, v.z); }
 
 }  // namespace
@@ -504,12 +570,16 @@ bool fs_exists(const std::string& abs, void* user) {
   FsGuard& g = *static_cast<FsGuard*>(user);
   std::error_code ec;
   const fs::path c = fs::weakly_canonical(fs::path(abs), ec);
-  if (ec || !fs::is_regular_file(c, ec)) return false;
+  if (ec) return false;
   if (!path_inside(g.root, c)) {
     refuse_outside(g, abs);
     return false;
   }
-  return true;
+  if (fs::is_directory(c, ec)) {
+    if (g.error.empty()) g.error = where(g.file, "uri", "a uri names " + one_line(abs) + ", a directory");
+    return false;
+  }
+  return fs::is_regular_file(c, ec);
 }
 std::string fs_expand(const std::string& path, void*) { return path; }
 bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& abs, void* user) {
@@ -522,6 +592,9 @@ bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::strin
     return false;
   }
   if (!fs::is_regular_file(c, ec)) {
+    if (g.error.empty())
+      g.error = where(g.file, "uri", "a uri names " + one_line(abs) +
+                                         (fs::is_directory(c, ec) ? ", a directory" : ", no such file"));
     if (err) *err = "no such file: " + abs;
     return false;
   }
@@ -552,6 +625,8 @@ void parse_model(const std::vector<unsigned char>& bytes, bool is_glb, const fs:
                                                       unsigned(bytes.size()), base_dir);
   if (!fsg.error.empty()) throw InputError(fsg.error);
   if (!guard.error.empty()) throw InputError(guard.error);
+  // tinygltf turns exceptions into its error text: running out of memory is not the file's fault.
+  if (!ok && err.find("bad_alloc") != std::string::npos) throw std::bad_alloc();
   if (!ok) throw InputError(where(file, "", "corrupt glTF: " + one_line(err.empty() ? "tinygltf failed" : err)));
 }
 
@@ -683,6 +758,9 @@ struct Loader {
     if (pr.mode != TINYGLTF_MODE_TRIANGLES && pr.mode != -1) rd.fail(pf + ".mode", "expected 4 (TRIANGLES)");
     const uint32_t first = uint32_t(md.base.size());
     const std::vector<glm::vec3> pos = rd.vec3s(pr.attributes.at("POSITION"), pf + ".attributes.POSITION");
+    if (pos.size() > 1 && std::all_of(pos.begin(), pos.end(), [&](const glm::vec3& p) { return p == pos[0]; }))
+      rd.fail(pf + ".attributes.POSITION", "every vertex is at the same place (" + std::to_string(pos.size()) +
+                                               " equal positions): not a mesh");
     md.base.insert(md.base.end(), pos.begin(), pos.end());
     const size_t n = pos.size();
     add_uvs(pr, pf, texcoord, n, md);
@@ -706,6 +784,13 @@ struct Loader {
   // Triangles, indexed or not; checks whole triangles and indices within the primitive.
   void add_triangles(const tinygltf::Primitive& pr, const std::string& pf, uint32_t first, size_t n, MeshData& md) const {
     if (pr.indices >= 0) {
+      if (size_t(pr.indices) < model.accessors.size()) {
+        const int ct = model.accessors[pr.indices].componentType;
+        if (ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+            ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+          rd.fail(pf + ".indices", "expected unsigned integer indices (componentType 5121, 5123 or 5125), got " +
+                                       std::to_string(ct));
+      }
       const std::vector<double> ix = rd.values(pr.indices, pf + ".indices", 1, "a SCALAR accessor");
       if (ix.size() % 3) rd.fail(pf + ".indices", "count not a multiple of 3");
       for (double d : ix) {
@@ -864,6 +949,7 @@ struct Loader {
     if (mn.weights.empty())
       for (double x : mesh.weights) {
         if (!std::isfinite(x)) rd.fail(mf + ".weights", "non-finite value");
+        if (std::abs(x) > kMaxMorphWeight) rd.fail(mf + ".weights", "a weight of " + std::to_string(x) + beyond_weight);
         mn.weights.push_back(float(x));
       }
     mn.weights.resize(ntargets, 0.0f);
@@ -884,8 +970,13 @@ struct Loader {
     if (sk.inverseBindMatrices >= 0) {
       const std::vector<double> m = rd.values(sk.inverseBindMatrices, sf + ".inverseBindMatrices", 16, "a MAT4 accessor");
       if (m.size() < 16 * sk.joints.size()) rd.fail(sf + ".inverseBindMatrices", "fewer matrices than joints");
-      for (size_t k = 0; k < sk.joints.size(); ++k)
+      for (size_t k = 0; k < sk.joints.size(); ++k) {
         for (int e = 0; e < 16; ++e) glm::value_ptr(sd.ibm[k])[e] = float(m[16 * k + e]);
+        const double det = glm::determinant(glm::dmat4(sd.ibm[k]));
+        if (!(std::abs(det) > 1e-12) || !std::isfinite(det))
+          rd.fail(sf + ".inverseBindMatrices", "matrix " + std::to_string(k) + " is singular (determinant " +
+                                                  std::to_string(det) + ")");
+      }
     }
     return sd;
   }
@@ -922,8 +1013,14 @@ struct Loader {
     int oc = 0;
     const std::vector<double> ov = rd.values(s.output, sf + ".output", oc);
     if (in.empty()) rd.fail(sf + ".input", "no keyframes");
+    if (out.path == 3)
+      for (double w : ov)
+        if (std::abs(w) > kMaxMorphWeight) rd.fail(sf + ".output", "a morph weight of " + std::to_string(w) + beyond_weight);
     for (size_t k = 0; k < in.size(); ++k) {
       if (in[k] < 0) rd.fail(sf + ".input", "negative time");
+      if (in[k] > kMaxAnimationSeconds)
+        rd.fail(sf + ".input", "a time of " + std::to_string(in[k]) + " s; at most " +
+                                   std::to_string(int(kMaxAnimationSeconds)) + " s (the frame limit at 30 fps)");
       if (k && in[k] <= in[k - 1]) rd.fail(sf + ".input", "times must increase strictly");
     }
     const size_t per_key = size_t(out.comps) * (out.interp == 2 ? 3 : 1);
@@ -960,14 +1057,18 @@ struct Loader {
 }  // namespace
 
 Animation load_animation(const fs::path& path, const fs::path& landmarks_json) {
+  return load_animation_bytes(read_bytes(path, path.string()), path, landmarks_json);
+}
+
+Animation load_animation_bytes(std::vector<unsigned char> bytes, const fs::path& path, const fs::path& landmarks_json) {
   const std::string file = path.string();
   json doc;
   tinygltf::Model model;
   {
-    const std::vector<unsigned char> bytes = read_bytes(path, file);
     bool is_glb = false;
     doc = json_part(bytes, file, is_glb);
     check_views(doc, file);
+    check_accessors(doc, file);
     parse_model(bytes, is_glb, path, file, model);
   }
 

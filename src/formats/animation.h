@@ -119,7 +119,8 @@ class Animation {
   };
 
  private:
-  friend Animation load_animation(const std::filesystem::path&, const std::filesystem::path&);
+  friend Animation load_animation_bytes(std::vector<unsigned char>, const std::filesystem::path&,
+                                        const std::filesystem::path&);
   std::vector<Node> local_pose(int frame) const;
   glm::mat4 world_of(const std::vector<Node>& pose, int node) const;
   glm::vec3 vertex(uint32_t i, const std::vector<float>& w, const std::vector<glm::mat4>& m) const;
@@ -155,5 +156,9 @@ class Animation {
 // than kMaxImageSide a side / kMaxImagePixels (checked from its header, before
 // decoding).
 Animation load_animation(const std::filesystem::path& glb_or_gltf, const std::filesystem::path& landmarks_json);
+// The same from the file's bytes already in memory (the fuzz harness):
+// `path` names it in messages and its folder is where uris are looked up.
+Animation load_animation_bytes(std::vector<unsigned char> bytes, const std::filesystem::path& path,
+                               const std::filesystem::path& landmarks_json);
 
 }  // namespace im

@@ -214,7 +214,12 @@ bool read_wall(const fs::path& path, Problems& pr, Rgba8Image* out) {
   }
   Rgba8Image img;
   try {
-    img = read_image(path);
+    img = read_image(path, [&](const ImageSize& s) {  // from the header, before decoding
+      if (s.width > kMaxWallSide || s.height > kMaxWallSide)
+        throw InputError(where(path.string(), "size", "expected at most " + size_str(kMaxWallSide, kMaxWallSide) +
+                                                          " pixels, got " + size_str(s.width, s.height)));
+      return true;
+    });
   } catch (const InputError& e) {
     pr.add_line(e.what());
     return false;

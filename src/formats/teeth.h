@@ -37,6 +37,9 @@ namespace im {
 
 constexpr int kMinTeethImageSide = 32;
 constexpr int kMinWallSide = 16;
+// The wall is tiled over the inner mouth: 4096 a side is ample, and bounds
+// its decode (64 MB of RGBA) before any pixel is read.
+constexpr int kMaxWallSide = 4096;
 constexpr int kTeethLandmarkCount = 68;
 
 struct TeethInput {

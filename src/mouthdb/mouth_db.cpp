@@ -307,6 +307,30 @@ void load_images(const std::string& mp, Problems& p, MouthDb& db, const std::vec
   const size_t n = paths.size();
   const size_t bytes = db.image_bytes();
   const bool sized = db.width > 0 && db.height > 0;
+  auto wrong_size = [&](size_t k, const ImageSize& s) {
+    return where(mp, entry_field(entry_index[k], "file"),
+                 "image " + paths[k].string() + " has the wrong size: expected " + std::to_string(db.width) + "x" +
+                     std::to_string(db.height) + ", got " + std::to_string(s.width) + "x" + std::to_string(s.height));
+  };
+  auto unloadable = [&](size_t k, const InputError& e) {
+    return where(mp, entry_field(entry_index[k], "file"), "cannot load image (" + one_line(e.what()) + ")");
+  };
+  if (store && !p.collecting()) {
+    // Every header first (for a PNG or JPEG its whole structure: the walk
+    // of read_image_size), so a damaged image is refused before the pixels
+    // of all of them are allocated.
+    const std::vector<std::string> head = parallel_errors(n, true, [&](size_t k) -> std::string {
+      try {
+        const ImageSize s = read_image_size(paths[k]);
+        if (sized && (s.width != db.width || s.height != db.height)) return wrong_size(k, s);
+      } catch (const InputError& e) {
+        return unloadable(k, e);
+      }
+      return {};
+    });
+    for (size_t k = 0; k < n; ++k)
+      if (!head[k].empty()) p.add_line(head[k]);  // throws: not collecting
+  }
   if (store) {
     try {
       db.rgba.assign(n * bytes, 0);
@@ -322,15 +346,11 @@ void load_images(const std::string& mp, Problems& p, MouthDb& db, const std::vec
     std::string wrong;  // a wrong size, seen in the header: refused before decoding
     try {
       img = read_image(paths[k], [&](const ImageSize& s) {
-        if (sized && (s.width != db.width || s.height != db.height))
-          wrong = where(mp, entry_field(ek, "file"),
-                        "image " + paths[k].string() + " has the wrong size: expected " + std::to_string(db.width) +
-                            "x" + std::to_string(db.height) + ", got " + std::to_string(s.width) + "x" +
-                            std::to_string(s.height));
+        if (sized && (s.width != db.width || s.height != db.height)) wrong = wrong_size(k, s);
         return wrong.empty();
       });
     } catch (const InputError& e) {
-      return where(mp, entry_field(ek, "file"), "cannot load image (" + one_line(e.what()) + ")");
+      return unloadable(k, e);
     }
     if (!wrong.empty()) return wrong;
     if (store) std::copy(img.px.begin(), img.px.end(), db.rgba.begin() + std::ptrdiff_t(k * bytes));

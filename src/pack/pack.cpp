@@ -1,5 +1,8 @@
 #include "pack/pack.h"
 
+#include "core/fault.h"
+#include "core/image.h"
+
 #include <algorithm>
 #include <cerrno>
 #include <cstddef>
@@ -13,6 +16,7 @@
 #include <xxhash.h>
 
 #include "core/error.h"
+#include "core/staged_dir.h"
 
 namespace im {
 namespace fs = std::filesystem;
@@ -40,7 +44,7 @@ std::string errno_text() { return std::strerror(errno); }
 void write_all(int fd, const void* p, size_t n, const std::string& what) {
   const uint8_t* b = static_cast<const uint8_t*>(p);
   while (n > 0) {
-    ssize_t w = ::write(fd, b, std::min<size_t>(n, size_t(1) << 30));
+    ssize_t w = fault_now(Fault::kWrite) ? (errno = ENOSPC, -1) : ::write(fd, b, std::min<size_t>(n, size_t(1) << 30));
     if (w < 0) {
       if (errno == EINTR) continue;
       throw InputError(where(what, "", "cannot write: " + errno_text()));
@@ -104,6 +108,7 @@ void write_pack(const fs::path& path, PackKind kind, const std::string& manifest
 
   std::error_code ec;
   if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
+  remove_stale_leftovers(path.has_parent_path() ? path.parent_path() : fs::path("."), path.filename().string() + ".");
   const fs::path tmp = fs::path(ps + ".tmp-" + std::to_string(::getpid()));
   const std::string ts = tmp.string();
   int fd = ::open(ts.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -129,7 +134,8 @@ void write_pack(const fs::path& path, PackKind kind, const std::string& manifest
     fs::remove(tmp, ec);
     throw InputError(where(ps, "", "cannot close: " + errno_text()));
   }
-  fs::rename(tmp, path, ec);
+  if (fault_now(Fault::kRename)) ec = std::make_error_code(std::errc::io_error);
+  else fs::rename(tmp, path, ec);
   if (ec) {
     fs::remove(tmp, ec);
     throw InputError(where(ps, "", "cannot rename the finished file into place: " + ec.message()));
@@ -182,6 +188,19 @@ std::shared_ptr<const Pack> Pack::open_any(const fs::path& path) {
     throw InputError(where(ps, "header.kind", "unknown database kind " + std::to_string(h.kind)));
   if (h.channels != 4 || h.width == 0 || h.height == 0 || h.count == 0)
     throw InputError(where(ps, "header", "expected 4 channels and non-zero width, height and count"));
+  // Sizes a database can have (read_image's side limit; at most 2^24
+  // images), so that the products below cannot wrap.
+  if (h.width > uint32_t(kMaxImageSide) || h.height > uint32_t(kMaxImageSide) || h.count > (uint32_t(1) << 24))
+    throw InputError(where(ps, "header", "images of " + std::to_string(h.width) + "x" + std::to_string(h.height) +
+                                             ", " + std::to_string(h.count) + " of them: expected at most " +
+                                             std::to_string(kMaxImageSide) + " a side and 16777216 images"));
+  // Every byte is under a checksum or must be zero: the reserved end of the
+  // header, the padding before the data (and before the extra section), and
+  // nothing after the last section.
+  for (size_t i = offsetof(PackHeader, reserved); i < sizeof(PackHeader); ++i)
+    if (p->base_[i] != 0)
+      throw InputError(where(ps, "header.reserved", "byte " + std::to_string(i) +
+                                                        " of the header is not zero (the file is damaged)"));
   const uint64_t expect_data = uint64_t(h.width) * h.height * 4 * h.count;
   if (h.data_bytes != expect_data)
     throw InputError(where(ps, "header.data_bytes", "expected " + std::to_string(expect_data) + " bytes for " +
@@ -194,6 +213,13 @@ std::shared_ptr<const Pack> Pack::open_any(const fs::path& path) {
   if (h.data_offset > size || h.data_bytes > size - h.data_offset)
     throw InputError(where(ps, "data", "file is truncated: " + std::to_string(size) + " bytes, expected " +
                                            std::to_string(h.data_offset + h.data_bytes)));
+  const auto zero = [&](uint64_t from, uint64_t to, const char* field, const char* what) {
+    for (uint64_t i = from; i < to; ++i)
+      if (p->base_[i] != 0)
+        throw InputError(where(ps, field, std::string("byte ") + std::to_string(i) + " " + what +
+                                              " is not zero (the file is damaged)"));
+  };
+  zero(h.manifest_offset + h.manifest_bytes, h.data_offset, "data_offset", "in the padding before the image data");
   if (XXH3_64bits(p->base_ + h.manifest_offset, size_t(h.manifest_bytes)) != h.manifest_checksum)
     throw InputError(where(ps, "manifest.checksum", "manifest checksum mismatch (the file is damaged)"));
   if (pack_data_checksum(p->base_ + h.data_offset, h.data_bytes) != h.data_checksum)
@@ -206,9 +232,14 @@ std::shared_ptr<const Pack> Pack::open_any(const fs::path& path) {
     if (h.extra_offset % kPackAlign != 0 || h.extra_offset < h.data_offset + h.data_bytes || h.extra_offset > size ||
         h.extra_bytes > size - h.extra_offset)
       throw InputError(where(ps, "extra", "extra section outside the file (truncated?)"));
+    zero(h.data_offset + h.data_bytes, h.extra_offset, "extra_offset", "in the padding before the extra section");
     if (pack_data_checksum(p->base_ + h.extra_offset, h.extra_bytes) != h.extra_checksum)
       throw InputError(where(ps, "extra.checksum", "extra section checksum mismatch (the file is damaged)"));
   }
+  const uint64_t end = any_extra ? h.extra_offset + h.extra_bytes : h.data_offset + h.data_bytes;
+  if (size != end)
+    throw InputError(where(ps, "", "file is " + std::to_string(size) + " bytes, its last section ends at byte " +
+                                       std::to_string(end) + " (trailing bytes; the file is damaged)"));
   return p;
 }
 

@@ -217,6 +217,11 @@ class Reader {
     if (t.kind != Token::Number)
       fail_at(name_, t.line, "expected " + what + " (a number), found " + describe(t));
     check_label(t, labels, what);
+    // Every number here is a time: at most 1,000,000 s either way (the frame
+    // limit, 999,999, at the lowest frame rate, 1 fps), so that no later
+    // product with a frame rate can overflow.
+    if (!(std::abs(t.number) <= 1e6))
+      fail_at(name_, t.line, what + " is " + num_str(t.number) + " s; times are at most 1000000 s either way");
     return t.number;
   }
 

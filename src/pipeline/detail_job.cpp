@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/staged_dir.h"
 #include "detail/detail.h"
 #include "detail/grid.h"
 #include "mouthdb/mouth_db.h"
@@ -69,6 +70,25 @@ void run_detail(const DetailJob& a, const Say& say) {
                                                    "written to " + (a.out / (f.stem().string() + ".png")).string()));
     }
   }
+  // Every frame's and mask's header (a PNG's or JPEG's whole structure)
+  // against the database's size from its manifest, before the database's
+  // images are loaded: a wrong or damaged input is refused first.
+  {
+    const MouthDb head = load_mouth_db_manifest(a.mouth_db);
+    auto check = [&](const fs::path& f) {
+      const ImageSize s = read_image_size(f);
+      if (s.width != head.width || s.height != head.height)
+        throw InputError(where(f.string(), "size",
+                               "expected " + std::to_string(head.width) + "x" + std::to_string(head.height) +
+                                   " (the mouth database's size), got " + std::to_string(s.width) + "x" +
+                                   std::to_string(s.height)));
+    };
+    for (const fs::path& f : frames) {
+      check(f);
+      if (mask_dir) check(a.mask / f.filename());
+    }
+    if (!mask_dir) check(a.mask);
+  }
   const auto t0 = std::chrono::steady_clock::now();
   const MouthDb db = load_mouth_db(a.mouth_db);
   std::unique_ptr<vk::Context> ctx;
@@ -86,8 +106,15 @@ void run_detail(const DetailJob& a, const Say& say) {
     shared_ids = read_ids_image(a.ids, db.width, db.height);
   }
   nlohmann::ordered_json report = nlohmann::ordered_json::array();
-  if (sequence) fs::create_directories(a.out, ec);
-  if (sequence && !a.nnf.empty()) fs::create_directories(a.nnf, ec);
+  // Every output (frames, fields, the before/after, the report) is written
+  // under a temporary name and moved into place once all are written: a run
+  // that fails at any frame leaves nothing at a final path.
+  OutputSet outs;
+  const auto parent = [](const fs::path& p) { return p.has_parent_path() ? p.parent_path() : fs::path("."); };
+  outs.make_dir(sequence ? a.out : parent(a.out));
+  if (!a.nnf.empty()) outs.make_dir(sequence ? a.nnf : parent(a.nnf));
+  if (!a.before_after.empty()) outs.make_dir(parent(a.before_after));
+  if (!a.report.empty()) outs.make_dir(parent(a.report));
 
   const DetailOptions& opt = a.options;
   for (size_t i = 0; i < frames.size(); ++i) {
@@ -115,9 +142,10 @@ void run_detail(const DetailJob& a, const Say& say) {
       for (size_t p = 0; p < mask.size(); ++p)
         if (mask[p] <= kMaskThreshold) std::copy_n(&frame.px[p * 4], 4, &out.px[p * 4]);
     const fs::path out_path = sequence ? a.out / (f.stem().string() + ".png") : a.out;
-    write_image_atomic(out_path, out);
-    if (!a.nnf.empty()) write_text_atomic(sequence ? a.nnf / (f.stem().string() + ".csv") : a.nnf, nnf_to_csv(nnf));
-    if (!a.before_after.empty()) write_image_atomic(a.before_after, side_by_side(frame, out));
+    write_image_atomic(outs.temp(out_path), out);
+    if (!a.nnf.empty())
+      write_text_atomic(outs.temp(sequence ? a.nnf / (f.stem().string() + ".csv") : a.nnf), nnf_to_csv(nnf));
+    if (!a.before_after.empty()) write_image_atomic(outs.temp(a.before_after), side_by_side(frame, out));
     tell(say, format("[%zu/%zu] %s: %zu patches searched; search %.0f ms, blend %.0f ms, poisson %.0f ms (GPU %.0f "
                      "ms) -> %s",
                      i + 1, frames.size(), f.filename().c_str(), st.searched, st.search_ms, st.blend_ms, st.poisson_ms,
@@ -178,9 +206,10 @@ void run_detail(const DetailJob& a, const Say& say) {
                                 {"backend", a.cpu ? "cpu" : "vulkan"},
                                 {"options", detail_options_json(opt)},
                                 {"frames", report}};
-    write_text_atomic(a.report, j.dump(1) + "\n");
+    write_text_atomic(outs.temp(a.report), j.dump(1) + "\n");
   }
   if (ctx) check_validation(*ctx);
+  outs.commit();
 }
 
 }  // namespace im::pipeline

@@ -48,7 +48,9 @@ struct FrameChain::Impl {
   void use_bounds(F&& make, SearchMode mode) {
     try {
       search.use_bounds(make());
-    } catch (const std::exception&) {
+    } catch (const std::invalid_argument&) {  // a limit; a lost device or no memory is not (detail.cpp)
+      if (mode == SearchMode::Pruned) throw;
+    } catch (const PruneLimitError&) {
       if (mode == SearchMode::Pruned) throw;
     }
   }

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "core/fault.h"
 #include "core/error.h"
 #include "core/manifest_util.h"
 
@@ -165,6 +166,8 @@ std::optional<FrameRecord> read_record(const fs::path& sidecar) {
     r.stats = j.value("stats", nlohmann::ordered_json::object());
     r.key_json = j.value("run", nlohmann::ordered_json::object());
     return r;
+  } catch (const std::bad_alloc&) {
+    throw;  // not a sidecar of another kind
   } catch (const std::exception&) {
     return std::nullopt;
   }
@@ -234,13 +237,15 @@ void write_exr_atomic(const fs::path& path, const Rgba8Image& colour, const std:
   };
   auto out = OIIO::ImageOutput::create(tmp.string());
   if (!out) throw fail(OIIO::geterror());
+  if (fault_now(Fault::kWrite)) throw fail("No space left on device");
   if (!out->open(tmp.string(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, px.data())) {
     const std::string why = out->geterror();
     out->close();
     throw fail(why);
   }
   if (!out->close()) throw fail(out->geterror());
-  fs::rename(tmp, path, ec);
+  if (fault_now(Fault::kRename)) ec = std::make_error_code(std::errc::io_error);
+  else fs::rename(tmp, path, ec);
   if (ec) throw fail("cannot rename the temporary file into place");
 }
 

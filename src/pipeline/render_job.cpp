@@ -17,6 +17,7 @@
 
 #include "composite/mouth_align.h"
 #include "core/error.h"
+#include "core/staged_dir.h"
 #include "core/frame_range.h"
 #include "detail/detail.h"
 #include "mouthdb/mouth_db.h"
@@ -391,8 +392,10 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
   std::error_code ec;
   if (fs::exists(job.out, ec) && !fs::is_directory(job.out, ec))
     throw UsageError("--out: " + job.out.string() + " exists and is not a directory");
-  fs::create_directories(job.out, ec);
-  if (ec) throw InputError(where(job.out.string(), "", "cannot create the output directory: " + ec.message()));
+  // Folders made here are removed again if the run fails before anything is
+  // in them; frames finished before a failure stay (a rerun resumes).
+  OutputSet dirs;
+  dirs.make_dir(job.out);
 
   const auto t0 = Clock::now();
   InputFiles files = job.inputs;
@@ -416,7 +419,7 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
     tell(say, format("innermouth render: removed %zu frame(s) of another render from %s (--force)", have.foreign.size(),
                      job.out.c_str()));
   }
-  for (const char* sub : {"frames", "mask", "meta"}) fs::create_directories(job.out / sub, ec);
+  for (const char* sub : {"frames", "mask", "meta"}) dirs.make_dir(job.out / sub);  // and a killed run's leftovers go
 
   // Vulkan: the whole chain crop -> search -> blend -> Poisson -> paste on
   // the device (pipeline/frame_chain.h), one read-back a frame. CPU: the
@@ -607,6 +610,7 @@ RenderSummary run_render(const RenderJob& job, const Say& say, const OnProgress&
   sum.fps = sum.rendered > 0 && sum.seconds > 0 ? sum.rendered / sum.seconds : 0;
   check_validation(ctx);
   write_render_json(job.out, key, job, ctx, in->anim, sum);
+  dirs.commit();
   return sum;
 }
 

@@ -1,3 +1,4 @@
+#include "core/parallel.h"
 #include "synth/head_gltf.h"
 
 #include "formats/glb_builder.h"
@@ -410,9 +411,7 @@ struct Painter {
         }
       }
     };
-    std::thread t(rows, 0, kTex / 2);
-    rows(kTex / 2, kTex);
-    t.join();
+    run_threads(2, [&](int t) { t == 0 ? rows(kTex / 2, kTex) : rows(0, kTex / 2); });
     return img;
   }
 };

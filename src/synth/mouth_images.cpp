@@ -1,3 +1,4 @@
+#include "core/parallel.h"
 #include "synth/mouth_images.h"
 
 #include <algorithm>
@@ -862,24 +863,32 @@ MouthDb make_mouth_db(uint64_t seed, int n, int subjects, int threads,
       done.fetch_add(1);
     }
   };
-  std::vector<std::thread> pool;
   if (!progress) {
-    for (int k = 1; k < threads; ++k) pool.emplace_back(work);
-    work();
+    run_threads(threads, [&](int) { work(); });
   } else if (threads == 1) {
     for (int i; (i = next.fetch_add(1)) < n;) {
       render_mouth_image(seed, n, subjects, i, db.rgba.data() + size_t(i) * db.image_bytes());
       progress(i + 1, n);
     }
   } else {
-    // All workers render; the caller's thread only reports, so progress
-    // callbacks never run on a worker.
-    for (int k = 0; k < threads; ++k) pool.emplace_back(work);
-    for (int last = -1, d; (d = done.load()) < n; std::this_thread::sleep_for(std::chrono::milliseconds(20)))
-      if (d != last) progress(d, n), last = d;
-    progress(n, n);
+    // All workers render; the caller's thread (0) only reports, so progress
+    // callbacks never run on a worker. A worker that fails stops the report.
+    std::atomic<bool> failed{false};
+    run_threads(threads + 1, [&](int t) {
+      if (t > 0) {
+        try {
+          work();
+        } catch (...) {
+          failed = true;
+          throw;
+        }
+        return;
+      }
+      for (int last = -1, d; (d = done.load()) < n && !failed; std::this_thread::sleep_for(std::chrono::milliseconds(20)))
+        if (d != last) progress(d, n), last = d;
+      if (!failed) progress(n, n);
+    });
   }
-  for (auto& th : pool) th.join();
   return db;
 }
 

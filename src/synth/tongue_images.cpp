@@ -14,6 +14,7 @@
 //  - gain: the diffuse colour is scaled so that the mean luma of the
 //    tongue pixels equals the pose's `luma` (the pose rule reads depth from
 //    it); a few fixed-point steps account for clipping.
+#include "core/parallel.h"
 #include "synth/tongue_images.h"
 
 #include <algorithm>
@@ -424,15 +425,13 @@ TongueDb make_tongue_sets(uint64_t seed, const Speaker& sp, const std::vector<in
   if (nt == 1) {
     worker();
   } else {
-    std::vector<std::thread> th;
-    for (unsigned t = 0; t < nt; ++t) th.emplace_back(worker);
-    for (auto& t : th) t.join();
+    run_threads(int(nt), [&](int) { worker(); });
   }
   return db;
 }
 
 TongueDb make_tongue_db(uint64_t seed, const Speaker& sp, int threads, const TongueProgress& progress) {
-  std::vector<int> all(size_t(phon::kCombinationCount));
+  std::vector<int> all(static_cast<size_t>(phon::kCombinationCount));
   for (int i = 0; i < phon::kCombinationCount; ++i) all[size_t(i)] = i;
   return make_tongue_sets(seed, sp, all, threads, progress);
 }

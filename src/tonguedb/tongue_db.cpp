@@ -300,6 +300,32 @@ void check_files(const fs::path& dir, const std::string& mp, Parsed& parsed, Pro
 
   const bool size_known = db.width > 0 && db.height > 0;
   const size_t bytes = size_known ? db.image_bytes() : 0;
+  auto wrong_size = [&](size_t e, const ImageSize& s) {
+    return where(mp, parsed.entries[e].field,
+                 "image " + paths[e].string() + " is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                     ", expected " + std::to_string(db.width) + "x" + std::to_string(db.height) +
+                     " (the manifest's width x height)");
+  };
+  auto unloadable = [&](size_t e, const InputError& ex) {
+    return where(mp, parsed.entries[e].field, "cannot load image (" + one_line(ex.what()) + ")");
+  };
+  if (keep_pixels && !pr.collecting()) {
+    // Every header first (a PNG's or JPEG's whole structure: the walk of
+    // read_image_size), so a damaged image is refused before the pixels of
+    // all of them are allocated.
+    const auto head = parallel_errors(parsed.entries.size(), true, [&](size_t e) -> std::string {
+      if (!readable[e]) return {};
+      try {
+        const ImageSize s = read_image_size(paths[e]);
+        if (size_known && (s.width != db.width || s.height != db.height)) return wrong_size(e, s);
+      } catch (const InputError& ex) {
+        return unloadable(e, ex);
+      }
+      return {};
+    });
+    for (const std::string& h : head)
+      if (!h.empty()) pr.add_line(h);  // throws: not collecting
+  }
   if (keep_pixels) {
     const size_t n = size_t(db.image_count());
     try {
@@ -317,15 +343,11 @@ void check_files(const fs::path& dir, const std::string& mp, Parsed& parsed, Pro
     std::string wrong;  // a wrong size, seen in the header: refused before decoding
     try {
       img = read_image(paths[e], [&](const ImageSize& s) {
-        if (size_known && (s.width != db.width || s.height != db.height))
-          wrong = where(mp, en.field,
-                        "image " + paths[e].string() + " is " + std::to_string(s.width) + "x" +
-                            std::to_string(s.height) + ", expected " + std::to_string(db.width) + "x" +
-                            std::to_string(db.height) + " (the manifest's width x height)");
+        if (size_known && (s.width != db.width || s.height != db.height)) wrong = wrong_size(e, s);
         return wrong.empty();
       });
     } catch (const InputError& ex) {
-      return where(mp, en.field, "cannot load image (" + one_line(ex.what()) + ")");
+      return unloadable(e, ex);
     }
     if (!wrong.empty()) return wrong;
     bool tongue = false;

@@ -15,6 +15,7 @@ extern "C" {
 #include <cmath>
 #include <cstring>
 
+#include "core/fault.h"
 #include "core/error.h"
 #include "video/ffmpeg_util.h"
 
@@ -132,7 +133,7 @@ struct Mp4Writer::Impl {
       if (r < 0) fail("encoding failed", r);
       av_packet_rescale_ts(pkt.get(), c->time_base, st->time_base);
       pkt->stream_index = st->index;
-      const int w = av_interleaved_write_frame(oc, pkt.get());
+      const int w = fault_now(Fault::kWrite) ? AVERROR(ENOSPC) : av_interleaved_write_frame(oc, pkt.get());
       if (w < 0) fail("cannot write the video", w);
     }
   }
@@ -312,7 +313,8 @@ void Mp4Writer::finish() {
   avio_closep(&m.oc->pb);
   m.io_open = false;
   std::error_code ec;
-  fs::rename(m.partial, m.out, ec);
+  if (fault_now(Fault::kRename)) ec = std::make_error_code(std::errc::io_error);
+  else fs::rename(m.partial, m.out, ec);
   if (ec) throw InputError(where(m.out.string(), "", "cannot move the finished file into place: " + ec.message()));
   m.finished = true;
 }

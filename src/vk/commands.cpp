@@ -2,6 +2,7 @@
 
 #include <string>
 
+#include "core/fault.h"
 #include "vk/context.h"
 
 namespace im::vk {
@@ -52,6 +53,8 @@ void CommandContext::submit_and_wait() {
   si.commandBufferCount = 1;
   si.pCommandBuffers = &cmd_;
   VkDevice d = ctx_->device();
+  if (fault_now(Fault::kSubmit))
+    throw VulkanError(std::string("Vulkan: vkQueueSubmit failed: VK_ERROR_DEVICE_LOST") + fault_note());
   IM_VK_CHECK(vkQueueSubmit(ctx_->queue(), 1, &si, fence_.get()));
   IM_VK_CHECK(vkWaitForFences(d, 1, fence_.ptr(), VK_TRUE, UINT64_MAX));
   IM_VK_CHECK(vkResetFences(d, 1, fence_.ptr()));
