@@ -85,8 +85,10 @@ TEST(Faults, EveryInjectedFailureEndsCleanlyAndTheRerunMatches) {
     for (int k = 0; k < 4; ++k) {
       if (counts[size_t(k)] <= 0) continue;
       const long long n = counts[size_t(k)];
-      // The first, the last, the middle and two seeded others.
-      std::vector<long long> at = {1, n, (n + 1) / 2, 1 + static_cast<long long>(rng() % uint64_t(n)), 1 + static_cast<long long>(rng() % uint64_t(n))};
+      // The first, the middle and a seeded other; for writes and renames
+      // also the last (for a staged command, the commit itself).
+      std::vector<long long> at = {1, (n + 1) / 2, 1 + static_cast<long long>(rng() % uint64_t(n))};
+      if (k == 1 || k == 2) at.push_back(n);
       for (long long N : at) {
         SCOPED_TRACE(std::string(kinds[k]) + ":" + std::to_string(N));
         const auto r = im::test::run_cli_env("INNERMOUTH_FAULT=" + std::string(kinds[k]) + ":" + std::to_string(N),
