@@ -237,8 +237,10 @@ Frame Renderer::render(const glm::vec4& clear) {
   const size_t vbytes = vertices_.size() * sizeof(float), ibytes = indices_.size() * sizeof(uint32_t);
   if (!draws_.empty()) {
     ensure_buffers(std::max<size_t>(vbytes, 4), std::max<size_t>(ibytes, 4));
-    std::memcpy(vertex_buf_.mapped(), vertices_.data(), vbytes);
-    std::memcpy(index_buf_.mapped(), indices_.data(), ibytes);
+    // (memcpy from an empty vector's null data() is undefined even for 0
+    // bytes: UBSan in the sanitizer tree.)
+    if (vbytes) std::memcpy(vertex_buf_.mapped(), vertices_.data(), vbytes);
+    if (ibytes) std::memcpy(index_buf_.mapped(), indices_.data(), ibytes);
   }
 
   VkCommandBuffer cmd = cc_.begin();
