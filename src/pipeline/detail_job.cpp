@@ -73,16 +73,19 @@ void run_detail(const DetailJob& a, const Say& say) {
   // Every frame's and mask's header (a PNG's or JPEG's whole structure)
   // against the database's size from its manifest, before the database's
   // images are loaded: a wrong or damaged input is refused first.
+  // A frame or mask of another size than the database's (the same words
+  // before the database loads and, should a file change meanwhile, after).
+  const auto size_check = [](const fs::path& f, const ImageSize& s, int w, int h) {
+    if (s.width != w || s.height != h)
+      throw InputError(where(f.string(), "size",
+                             "expected " + std::to_string(w) + "x" + std::to_string(h) +
+                                 " (the mouth database's size), got " + std::to_string(s.width) + "x" +
+                                 std::to_string(s.height)));
+    return true;
+  };
   {
     const MouthDb head = load_mouth_db_manifest(a.mouth_db);
-    auto check = [&](const fs::path& f) {
-      const ImageSize s = read_image_size(f);
-      if (s.width != head.width || s.height != head.height)
-        throw InputError(where(f.string(), "size",
-                               "expected " + std::to_string(head.width) + "x" + std::to_string(head.height) +
-                                   " (the mouth database's size), got " + std::to_string(s.width) + "x" +
-                                   std::to_string(s.height)));
-    };
+    auto check = [&](const fs::path& f) { size_check(f, read_image_size(f), head.width, head.height); };
     for (const fs::path& f : frames) {
       check(f);
       if (mask_dir) check(a.mask / f.filename());
@@ -119,14 +122,8 @@ void run_detail(const DetailJob& a, const Say& say) {
   const DetailOptions& opt = a.options;
   for (size_t i = 0; i < frames.size(); ++i) {
     const fs::path& f = frames[i];
-    const Rgba8Image frame = read_image(f, [&](const ImageSize& s) {  // refused from the header, before decoding
-      if (s.width != db.width || s.height != db.height)
-        throw InputError(where(f.string(), "size",
-                               "expected " + std::to_string(db.width) + "x" + std::to_string(db.height) +
-                                   " (the mouth database's size), got " + std::to_string(s.width) + "x" +
-                                   std::to_string(s.height)));
-      return true;
-    });
+    const Rgba8Image frame =  // refused from the header, before decoding
+        read_image(f, [&](const ImageSize& s) { return size_check(f, s, db.width, db.height); });
     const std::vector<uint8_t> mask =
         mask_dir ? read_mask(a.mask / f.filename(), db.width, db.height) : shared_mask;
     // With --ids, the teeth are the ids' (2-3 in the mask); read before anything is written.
