@@ -1,7 +1,8 @@
 // Nothing half-written at a final path, nothing left behind (issue 15):
 // packs whose every byte is checked, a killed run's leftovers removed by the
 // next run, `detail` writing all of its outputs or none, and kill -9 at
-// seeded random moments of make-dataset, preview and a detail sequence.
+// seeded random moments of make-dataset, preview, a detail sequence and a
+// render.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
@@ -196,20 +197,29 @@ TEST(Leftovers, KilledRunsLeaveNoHalfFileAndTheNextRunCleansUp) {
 
   struct Command {
     std::string name, args;  // {OUT} is the output folder
+    bool resumes = false;     // writes into an existing --out (make-dataset and preview refuse one)
+    std::string report = "";  // a file about the run itself, not compared (render.json: this run's counts and flicker)
   };
   const std::vector<Command> commands = {
       {"make-dataset", "make-dataset -q --out {OUT} --mouth-images 6 --subjects 1 --threads 2"},
       {"preview", "preview -q --dataset " + q(ds) + " --size 96x72 --frames 0-5 --out {OUT}"},
       {"detail", "detail -q --cpu --mouth-db " + q(ds / "mouth-db") + " --mask " + q(d / "mask.png") + " --input " +
-                     q(d / "frames") + " --out {OUT}"},
+                     q(d / "frames") + " --out {OUT}", true},
+      {"render", "render -q --dataset " + q(ds) + " --size 128x96 --frames 30-33 --out {OUT} --video {OUT}/v.mp4", true,
+       "render.json"},
   };
   std::mt19937 rng(20261218);
   for (const Command& c : commands) {
     SCOPED_TRACE(c.name);
     const fs::path out = d / (c.name + "-out"), ref = d / (c.name + "-ref");
+    auto outputs = [&](const fs::path& o, std::vector<std::string>* left = nullptr) {
+      auto m = tree(o, left);
+      if (!c.report.empty()) m.erase(c.report);
+      return m;
+    };
     auto argv_for = [&](const fs::path& o) {
       std::string a = c.args;
-      a.replace(a.find("{OUT}"), 5, q(o));
+      for (size_t at; (at = a.find("{OUT}")) != std::string::npos;) a.replace(at, 5, q(o));
       return std::string("exec ") + INNERMOUTH_CLI + " " + a + " >/dev/null 2>" + q(d / "err.txt") + " </dev/null";
     };
     auto spawn = [&](const fs::path& o) {
@@ -228,7 +238,7 @@ TEST(Leftovers, KilledRunsLeaveNoHalfFileAndTheNextRunCleansUp) {
     const auto t0 = std::chrono::steady_clock::now();
     ASSERT_EQ(wait_code(spawn(ref)), 0) << im::test::slurp(d / "err.txt");
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const auto want = tree(ref);
+    const auto want = outputs(ref);
     ASSERT_FALSE(want.empty());
     std::printf("  %s: %.2f s undisturbed, %zu files\n", c.name.c_str(), secs, want.size());
     std::uniform_real_distribution<double> when(0.0, secs);
@@ -240,22 +250,26 @@ TEST(Leftovers, KilledRunsLeaveNoHalfFileAndTheNextRunCleansUp) {
       const int code = wait_code(pid);
       code == 128 + SIGKILL ? ++killed : ++finished;
       // Whatever is at a final path is whole: the same bytes as the undisturbed run's.
-      for (const auto& [rel, bytes] : tree(out)) {
+      for (const auto& [rel, bytes] : outputs(out)) {
         ASSERT_TRUE(want.count(rel)) << rel << " is not an output of the command";
         ASSERT_EQ(bytes.size(), want.at(rel).size()) << rel << " after kill " << k;
         ASSERT_TRUE(bytes == want.at(rel)) << rel << " after kill " << k;
       }
+      // A command that resumes is killed in pairs: a fresh run, then a run
+      // that resumes what the killed one left (otherwise the folder is soon
+      // complete and every later run finishes before its kill); the last
+      // pair's folder is left to the final run below.
       std::error_code ec;
-      if (c.name != "detail") fs::remove_all(out, ec);  // make-dataset and preview refuse an existing --out
+      if (!c.resumes || (k % 2 == 1 && k != 19)) fs::remove_all(out, ec);
     }
     std::printf("  %s: %d killed, %d finished first\n", c.name.c_str(), killed, finished);
     EXPECT_GE(killed, 10);
     // The next run succeeds, removes every leftover and writes the same bytes.
     std::error_code ec;
-    if (c.name != "detail") fs::remove_all(out, ec);
+    if (!c.resumes) fs::remove_all(out, ec);
     ASSERT_EQ(wait_code(spawn(out)), 0) << im::test::slurp(d / "err.txt");
     std::vector<std::string> left;
-    EXPECT_TRUE(tree(out, &left) == want);
+    EXPECT_TRUE(outputs(out, &left) == want);
     for (const auto& e : fs::directory_iterator(d))  // staging folders beside --out
       if (is_leftover(e.path().filename().string())) left.push_back(e.path().filename().string());
     EXPECT_TRUE(left.empty()) << left.size() << " leftovers, first " << left.front();
