@@ -98,6 +98,8 @@ TEST(Faults, EveryInjectedFailureEndsCleanlyAndTheRerunMatches) {
         if (r.code == 0 && k == 0) continue;
         EXPECT_EQ(r.code, k == 3 ? 3 : 1) << r.err;
         EXPECT_EQ(lines(r.err), 1) << r.err;
+        // The file named is the one asked for, not its place in the staging folder.
+        EXPECT_EQ(r.err.find(".partial-"), std::string::npos) << r.err;
         for (const auto& [rel, bytes] : outputs()) {
           ASSERT_TRUE(want.count(rel)) << rel << " is not an output of the command";
           ASSERT_TRUE(bytes == want.at(rel)) << rel << " differs from the undisturbed run's";

@@ -14,6 +14,7 @@
 #include "cli/commands.h"
 #include "core/error.h"
 #include "core/manifest_util.h"
+#include "core/staged_dir.h"
 #include "example/dlib_example.h"
 #include "pipeline/demo.h"
 #include "pipeline/detail_job.h"
@@ -176,13 +177,13 @@ int real_main(int argc, char** argv) {
       return kExitOk;
     }
   } catch (const UsageError& e) {
-    std::fprintf(stderr, "innermouth: %s (see --help)\n", e.what());
+    std::fprintf(stderr, "innermouth: %s (see --help)\n", with_final_paths(e.what()).c_str());
     return kExitUsage;
   } catch (const InputError& e) {
-    std::fprintf(stderr, "innermouth: %s\n", e.what());
+    std::fprintf(stderr, "innermouth: %s\n", with_final_paths(e.what()).c_str());
     return kExitInput;
   } catch (const vk::VulkanError& e) {
-    std::fprintf(stderr, "innermouth: %s\n", e.what());
+    std::fprintf(stderr, "innermouth: %s\n", with_final_paths(e.what()).c_str());
     return kExitDevice;
   } catch (const std::bad_alloc&) {
     // Out of memory may have unwound through C code (the Vulkan loader, a
@@ -192,7 +193,7 @@ int real_main(int argc, char** argv) {
     std::fflush(nullptr);
     std::_Exit(kExitInput);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "innermouth: error: %s\n", e.what());
+    std::fprintf(stderr, "innermouth: error: %s\n", with_final_paths(e.what()).c_str());
     return kExitInput;
   }
   return kExitOk;

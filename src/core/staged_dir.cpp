@@ -7,7 +7,10 @@
 
 #include <cctype>
 #include <cstring>
+#include <mutex>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/fault.h"
 #include "core/error.h"
@@ -15,6 +18,25 @@
 namespace fs = std::filesystem;
 
 namespace im {
+
+namespace {
+// Every staging directory of this process and its final path, kept after
+// the StagedDir is gone: the message of the error that unwound it is
+// printed later.
+std::mutex stages_mutex;
+std::vector<std::pair<std::string, std::string>>& stages() {
+  static std::vector<std::pair<std::string, std::string>> s;
+  return s;
+}
+}  // namespace
+
+std::string with_final_paths(std::string message) {
+  std::lock_guard<std::mutex> lock(stages_mutex);
+  for (const auto& [stage, out] : stages())
+    for (size_t at = 0; (at = message.find(stage, at)) != std::string::npos; at += out.size())
+      message.replace(at, stage.size(), out);
+  return message;
+}
 
 StagedDir::StagedDir(const fs::path& out_in, bool force) {
   if (out_in.empty()) throw UsageError("--out: a directory is required");
@@ -30,6 +52,8 @@ StagedDir::StagedDir(const fs::path& out_in, bool force) {
   fs::remove_all(stage_, ec);
   if (!fs::create_directories(stage_, ec) || ec)
     throw InputError(where(stage_.string(), "", "cannot create the staging directory: " + ec.message()));
+  std::lock_guard<std::mutex> lock(stages_mutex);
+  stages().emplace_back(stage_.string(), out_.string());
 }
 
 StagedDir::~StagedDir() {

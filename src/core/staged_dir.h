@@ -30,6 +30,12 @@ class StagedDir {
   bool committed_ = false;
 };
 
+// `message` with every path inside a staging directory this process made
+// written as the final path it stands for (OUT.partial-PID/a/b -> OUT/a/b):
+// an error names the file the user asked for, not a folder that is gone by
+// the time the message is printed.
+std::string with_final_paths(std::string message);
+
 // Leftovers of a killed run (kill -9, a crash: nothing could clean up):
 // in `dir`, the entries named NAME.partial-PID, NAME.old-PID or
 // NAME.tmp-PID[.EXT] (the names StagedDir, OutputSet and the write_*_atomic
