@@ -7,6 +7,9 @@
 #include <unistd.h>
 
 #include "bench.h"
+#include "core/image.h"
+#include "core/manifest_util.h"
+#include "core/parallel.h"
 #include "core/problems.h"
 #include "detail/patch_search_vk.h"
 #include "mouthdb/mouth_db.h"
@@ -43,15 +46,32 @@ void bench_db_load(const Options& opt, nlohmann::json& results, const std::strin
     VkPatchSearch s(ctx, view(db));
     from_dir.push_back(ms_since(t));
   }
+  // The header pass a directory load makes before it allocates the pixels
+  // (issue 15: every PNG's structure walked, its size checked), alone, on
+  // the same threads as the load: its share of the directory's time.
+  std::vector<double> headers;
+  std::vector<fs::path> files;
+  if (!dir.empty())
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().extension() == ".png") files.push_back(e.path());
+  for (int r = 0; !files.empty() && r < std::min(opt.reps, 2); ++r) {
+    t = Clock::now();
+    parallel_for(int(files.size()), int(io_threads(files.size())), [&](int k) { (void)read_image_size(files[size_t(k)]); });
+    headers.push_back(ms_since(t));
+  }
   std::printf("mouth-db (%d images) on the device (%s), page cache warm: from the pack median %.3f s (map + verify "
               "%.3f s, device upload + |d|^2 table %.3f s; target <= 1 s)\n",
               n, ctx.device_name().c_str(), median(from_pack) / 1e3, median(from_pack_map) / 1e3, median(upload) / 1e3);
   if (!from_dir.empty())
     std::printf("  from the PNG directory: median %.2f s, %.1fx the pack's time\n", median(from_dir) / 1e3,
                 median(from_dir) / median(from_pack));
+  if (!headers.empty())
+    std::printf("  of which the header pass (%zu PNGs walked before the pixels are allocated): median %.3f s, %.1f%%\n",
+                files.size(), median(headers) / 1e3, 100.0 * median(headers) / median(from_dir));
   results.push_back({{"bench", "db-load-to-device"}, {"device", ctx.device_name()}, {"mouth_images", n},
                      {"pack_median_s", median(from_pack) / 1e3}, {"pack_map_verify_median_s", median(from_pack_map) / 1e3},
-                     {"dir_median_s", from_dir.empty() ? 0.0 : median(from_dir) / 1e3}, {"upload_median_s", median(upload) / 1e3}, {"target_s", 1}});
+                     {"dir_median_s", from_dir.empty() ? 0.0 : median(from_dir) / 1e3}, {"upload_median_s", median(upload) / 1e3},
+                     {"dir_header_pass_median_s", headers.empty() ? 0.0 : median(headers) / 1e3}, {"target_s", 1}});
 }
 
 void bench_dataset(const Options& opt, nlohmann::json& results, const std::string& dir_opt) {
