@@ -35,6 +35,7 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenImageIO REQUIRED)  # image headers are read before decoding (size limits)
+find_package(PNG REQUIRED)          # libpng's error handlers, quiet (src/core/image.cpp)
 find_package(TinyGLTF REQUIRED)     # glTF animations (synthetic speaker, loaders) and teeth models
 find_package(dlib REQUIRED)           # 68-point face landmarks on the teeth photo (shape predictor from libdlib-data)
 find_program(GLSLC glslc REQUIRED)
@@ -119,7 +120,7 @@ function(innermouth_layer name)
 endfunction()
 
 innermouth_layer(core
-  LIBS ${OpenCV_LIBS} glm::glm nlohmann_json::nlohmann_json Threads::Threads OpenImageIO::OpenImageIO)
+  LIBS ${OpenCV_LIBS} glm::glm nlohmann_json::nlohmann_json Threads::Threads OpenImageIO::OpenImageIO PNG::PNG)
 # The GLSL/C++ config headers (shaders/*_config.h: layouts and limits shared
 # by a shader and its C++ side, no code) are reachable from every layer.
 target_include_directories(im_core PUBLIC ${CMAKE_SOURCE_DIR}/shaders)

@@ -273,6 +273,24 @@ TEST(Corpus, EveryMalformedInputIsRefusedInOneLine) {
     add("teeth-photo", "teeth.png: text", "not an image\n");
     add("teeth-jpeg", "teeth.jpg: marker segment length 0", jpeg.substr(0, 4) + std::string("\x00\x00", 2) + jpeg.substr(6));
     add("teeth-jpeg", "teeth.jpg: end marker removed", jpeg.substr(0, jpeg.size() - 2));
+    // Chunks whole, CRCs right, the compressed pixels damaged: libpng used
+    // to print its own line before ours.
+    auto flip = [](size_t from) {
+      return [from](std::string d) {
+        for (size_t k = from; k < d.size() && k < from + 64; ++k) d[k] = char(d[k] ^ 0xa5);
+        return d;
+      };
+    };
+    add("teeth-photo", "teeth.png: IDAT's deflate data damaged, CRC right", im::test::png_with_idat(png, flip(2)));
+    add("teeth-photo", "teeth.png: IDAT's deflate stream cut in half, CRC right",
+        im::test::png_with_idat(png, [](const std::string& d) { return d.substr(0, d.size() / 2); }));
+    add("teeth-photo", "teeth.png: IDAT empty, CRC right", im::test::png_with_idat(png, [](const std::string&) { return std::string(); }));
+    add("wall", "wall.png: IDAT's deflate data damaged, CRC right", im::test::png_with_idat(wallb, flip(2)));
+    add_dir("mouth-db", "mouth image 000003.png: IDAT's deflate data damaged, CRC right",
+            mouth_dir(mman, "000003.png", im::test::png_with_idat(q0, flip(2))), {"000003.png"});
+    add("query", "query: IDAT's deflate data damaged, CRC right", im::test::png_with_idat(q0, flip(2)));
+    add("mask", "mask: IDAT's deflate stream cut in half, CRC right",
+        im::test::png_with_idat(maskb, [](const std::string& d) { return d.substr(0, d.size() / 2); }));
     add("wall", "wall: a PNG declaring 16384x4096", im::test::png_declaring(16384, 4096));
     add("wall", "wall: a PNG declaring 0x0", im::test::png_declaring(0, 0));
     add("query", "query of the wrong size", im::test::png_declaring(100, 80), {"size"});

@@ -171,7 +171,8 @@ inline CliResult run_cli(const std::string& args, const std::filesystem::path& s
 
 // The bytes of a well-formed PNG whose header declares w x h RGB pixels (an
 // "image bomb" when large): IHDR with a correct CRC, a tiny IDAT, IEND.
-inline std::string png_declaring(uint32_t w, uint32_t h) {
+// A PNG chunk, its length and CRC right.
+inline std::string png_chunk(const std::string& type, const std::string& data) {
   auto crc32 = [](const std::string& s) {
     uint32_t c = 0xffffffffu;
     for (unsigned char ch : s) {
@@ -185,9 +186,32 @@ inline std::string png_declaring(uint32_t w, uint32_t h) {
     for (int i = 0; i < 4; ++i) s[size_t(i)] = char((v >> (24 - 8 * i)) & 0xff);
     return s;
   };
-  auto chunk = [&](const std::string& type, const std::string& data) {
-    return be32(uint32_t(data.size())) + type + data + be32(crc32(type + data));
+  return be32(uint32_t(data.size())) + type + data + be32(crc32(type + data));
+}
+
+// `png` with the data of its first IDAT chunk replaced by edit(data), the
+// chunk's length and CRC made right again: damage the structure walk cannot
+// see, only the decoder.
+template <class Edit>
+std::string png_with_idat(const std::string& png, Edit edit) {
+  size_t at = 8;
+  while (at + 12 <= png.size()) {
+    const auto* b = reinterpret_cast<const unsigned char*>(png.data() + at);
+    const size_t len = size_t(b[0]) << 24 | size_t(b[1]) << 16 | size_t(b[2]) << 8 | b[3];
+    if (png.compare(at + 4, 4, "IDAT") == 0)
+      return png.substr(0, at) + png_chunk("IDAT", edit(png.substr(at + 8, len))) + png.substr(at + 12 + len);
+    at += 12 + len;
+  }
+  return png;
+}
+
+inline std::string png_declaring(uint32_t w, uint32_t h) {
+  auto be32 = [](uint32_t v) {
+    std::string s(4, '\0');
+    for (int i = 0; i < 4; ++i) s[size_t(i)] = char((v >> (24 - 8 * i)) & 0xff);
+    return s;
   };
+  auto chunk = [](const std::string& type, const std::string& data) { return png_chunk(type, data); };
   const std::string ihdr = be32(w) + be32(h) + std::string("\x08\x02\x00\x00\x00", 5);
   const std::string idat("\x78\x9c\x63\x00\x00\x00\x01\x00\x01", 9);
   return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR", ihdr) + chunk("IDAT", idat) + chunk("IEND", "");

@@ -14,6 +14,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libdlib19.1 libdlib-data libdlib-dev libblas-dev liblapack-dev
   libxxhash-dev
+  libpng-dev  # quiet libpng error handlers under OpenCV (src/core/image.cpp)
   flite1-dev pocketsphinx-testdata libpocketsphinx-dev pocketsphinx-en-us
   libavformat-dev libavcodec-dev libavutil-dev libswscale-dev libswresample-dev ffmpeg
   opencv-doc  # examples/data/Megamind.avi: a real video with speech (tests/test_video_decode.cpp)

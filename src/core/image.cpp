@@ -13,9 +13,38 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 
-#include "core/fault.h"
+#include <png.h>
+
 #include "core/error.h"
+#include "core/fault.h"
+#include "core/manifest_util.h"
+
+// libpng's default handlers print "libpng error: ..." and "libpng warning:
+// ..." on stderr, and OpenCV's PNG decoder installs none: a PNG whose chunks
+// are whole and whose CRCs are right but whose compressed data is damaged
+// (the walk below cannot see that without inflating it) gave two lines, and
+// an accepted PNG with an odd iCCP profile a warning line. This definition
+// in the program takes the place of libpng's for every caller that passes
+// no handlers of its own (OpenImageIO passes its own and keeps them): the
+// error is kept for our message and ends in libpng's longjmp as before, the
+// warning is dropped. Found in the issue 15 review; the corpus has the cases.
+namespace {
+thread_local char png_message[160];
+}  // namespace
+extern "C" {
+static void im_png_error(png_structp p, png_const_charp msg) {
+  std::snprintf(png_message, sizeof png_message, "%s", msg ? msg : "");
+  png_longjmp(p, 1);
+}
+static void im_png_warning(png_structp, png_const_charp) {}
+png_structp png_create_read_struct(png_const_charp version, png_voidp error_ptr, png_error_ptr error_fn,
+                                   png_error_ptr warn_fn) {
+  return png_create_read_struct_2(version, error_ptr, error_fn ? error_fn : im_png_error,
+                                  warn_fn ? warn_fn : im_png_warning, nullptr, nullptr, nullptr);
+}
+}
 
 namespace im {
 namespace fs = std::filesystem;
@@ -176,11 +205,14 @@ void check_limits(const ImageSize& s, const std::string& name) {
 
 Rgba8Image decode_memory(const uint8_t* bytes, size_t size, const std::string& name) {
   cv::Mat m;
+  png_message[0] = '\0';
   try {
     m = cv::imdecode(cv::Mat(1, int(size), CV_8U, const_cast<uint8_t*>(bytes)), cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception&) {
     m.release();
   }
+  if (m.empty() && png_message[0])
+    throw InputError(where(name, "", "damaged PNG: its compressed pixels do not decode (libpng: " + one_line(png_message) + ")"));
   if (m.empty()) throw InputError(where(name, "", "cannot decode image (corrupt or unsupported format)"));
   return mat_to_rgba8(m, name);
 }
