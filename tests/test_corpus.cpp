@@ -291,6 +291,10 @@ TEST(Corpus, EveryMalformedInputIsRefusedInOneLine) {
     add("query", "query: IDAT's deflate data damaged, CRC right", im::test::png_with_idat(q0, flip(2)));
     add("mask", "mask: IDAT's deflate stream cut in half, CRC right",
         im::test::png_with_idat(maskb, [](const std::string& d) { return d.substr(0, d.size() / 2); }));
+    // fuzz_image's finding: a bare VP8L bitstream that OpenImageIO's WebP
+    // plugin took for 7968x15485, allocating its pixels at open.
+    add("wall", "wall: 62 bytes of bare VP8L declaring 7968x15485",
+        "\x2f" + std::string(60, '\x1f') + "\x26");
     add("wall", "wall: a PNG declaring 16384x4096", im::test::png_declaring(16384, 4096));
     add("wall", "wall: a PNG declaring 0x0", im::test::png_declaring(0, 0));
     add("query", "query of the wrong size", im::test::png_declaring(100, 80), {"size"});

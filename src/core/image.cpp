@@ -97,6 +97,23 @@ uint32_t crc32(const uint8_t* p, size_t n) {
 bool is_png(const uint8_t* b, size_t n) { return n >= 8 && std::memcmp(b, "\x89PNG\r\n\x1a\n", 8) == 0; }
 bool is_jpeg(const uint8_t* b, size_t n) { return n >= 3 && b[0] == 0xff && b[1] == 0xd8 && b[2] == 0xff; }
 
+// The other formats an image may be in, told by their first bytes, and the
+// OpenImageIO plugin that reads each one's header. Anything else is refused
+// before any library sees it: OpenImageIO, given a file it cannot place,
+// tries every plugin it has (camera raw, movies, a dozen more), and its WebP
+// plugin took 62 bytes of a bare VP8L bitstream declaring 7968x15485 and
+// allocated the 493 MB of pixels at open, before its size could be refused
+// (fuzz_image, 2026-12-23).
+const char* other_format(const uint8_t* b, size_t n) {
+  if (n >= 4 && (std::memcmp(b, "II*\0", 4) == 0 || std::memcmp(b, "MM\0*", 4) == 0)) return "tiff";
+  if (n >= 2 && b[0] == 'B' && b[1] == 'M') return "bmp";
+  if (n >= 12 && std::memcmp(b, "RIFF", 4) == 0 && std::memcmp(b + 8, "WEBP", 4) == 0) return "webp";
+  if (n >= 4 && std::memcmp(b, "\x76\x2f\x31\x01", 4) == 0) return "openexr";
+  if (n >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') return "pnm";
+  return nullptr;
+}
+constexpr const char* kFormats = "not a PNG, JPEG, TIFF, BMP, WebP, OpenEXR or PNM image";
+
 // A PNG's chunks, walked before libpng sees them: each length inside the
 // file, each CRC right, IHDR first, IEND reached. libpng would print its own
 // line for a truncated or damaged file ("libpng error: ...") and OpenCV then
@@ -228,9 +245,21 @@ ImageSize read_image_size(const fs::path& path) {
     return f.size;
   }
   // OpenImageIO opens without decoding, so a file that declares a huge size
-  // is refused before any pixel memory is allocated.
-  auto in = OIIO::ImageInput::open(path.string());
-  if (!in) throw InputError(where(path.string(), "", "cannot decode image (corrupt or unsupported format)"));
+  // is refused before any pixel memory is allocated; only the plugin of the
+  // format the first bytes name is asked.
+  uint8_t head[12] = {};
+  size_t got = 0;
+  {
+    std::ifstream hf(path, std::ios::binary);
+    hf.read(reinterpret_cast<char*>(head), sizeof head);
+    got = size_t(hf.gcount());
+  }
+  const char* format = other_format(head, got);
+  if (!format) throw InputError(where(path.string(), "", kFormats));
+  auto in = OIIO::ImageInput::create(format);
+  OIIO::ImageSpec opened;
+  if (!in || !in->open(path.string(), opened))
+    throw InputError(where(path.string(), "", "cannot decode image (corrupt or unsupported format)"));
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.width > kMaxImageSide || spec.height > kMaxImageSide ||
       int64_t(spec.width) * spec.height > kMaxImagePixels)
@@ -288,6 +317,8 @@ Rgba8Image decode_image(const uint8_t* bytes, size_t size, const std::string& na
   if (size > size_t(INT32_MAX)) throw InputError(where(name, "", "an image of more than 2 GB"));
   if (is_png(bytes, size)) check_png(bytes, size, name);
   if (is_jpeg(bytes, size)) check_jpeg(bytes, size, name);
+  if (!is_png(bytes, size) && !is_jpeg(bytes, size) && !other_format(bytes, size))
+    throw InputError(where(name, "", kFormats));
   return decode_memory(bytes, size, name);
 }
 
