@@ -112,7 +112,7 @@ const char* other_format(const uint8_t* b, size_t n) {
   if (n >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') return "pnm";
   return nullptr;
 }
-constexpr const char* kFormats = "not a PNG, JPEG, TIFF, BMP, WebP, OpenEXR or PNM image";
+constexpr const char* kFormats = "cannot decode image (not a PNG, JPEG, TIFF, BMP, WebP, OpenEXR or PNM file)";
 
 // A PNG's chunks, walked before libpng sees them: each length inside the
 // file, each CRC right, IHDR first, IEND reached. libpng would print its own
