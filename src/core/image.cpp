@@ -103,16 +103,16 @@ bool is_jpeg(const uint8_t* b, size_t n) { return n >= 3 && b[0] == 0xff && b[1]
 // tries every plugin it has (camera raw, movies, a dozen more), and its WebP
 // plugin took 62 bytes of a bare VP8L bitstream declaring 7968x15485 and
 // allocated the 493 MB of pixels at open, before its size could be refused
-// (fuzz_image, 2026-12-23).
+// (fuzz_image, 2026-12-23). OpenEXR is not among them: its header reader
+// allocated 1.6 GB for an attribute a 37-byte file declared (fuzz_image).
 const char* other_format(const uint8_t* b, size_t n) {
   if (n >= 4 && (std::memcmp(b, "II*\0", 4) == 0 || std::memcmp(b, "MM\0*", 4) == 0)) return "tiff";
   if (n >= 2 && b[0] == 'B' && b[1] == 'M') return "bmp";
   if (n >= 12 && std::memcmp(b, "RIFF", 4) == 0 && std::memcmp(b + 8, "WEBP", 4) == 0) return "webp";
-  if (n >= 4 && std::memcmp(b, "\x76\x2f\x31\x01", 4) == 0) return "openexr";
   if (n >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') return "pnm";
   return nullptr;
 }
-constexpr const char* kFormats = "cannot decode image (not a PNG, JPEG, TIFF, BMP, WebP, OpenEXR or PNM file)";
+constexpr const char* kFormats = "cannot decode image (not a PNG, JPEG, TIFF, BMP, WebP or PNM file)";
 
 // A PNG's chunks, walked before libpng sees them: each length inside the
 // file, each CRC right, IHDR first, IEND reached. libpng would print its own
