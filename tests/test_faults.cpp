@@ -60,16 +60,8 @@ TEST(Faults, EveryInjectedFailureEndsCleanlyAndTheRerunMatches) {
   for (const Command& c : commands) {
     SCOPED_TRACE(c.name);
     const fs::path out = d / (c.name + "-out");
-    auto outputs = [&](std::vector<std::string>* left = nullptr) {
-      auto m = im::test::tree(out, left);
-      if (!c.report.empty()) m.erase(c.report);
-      return m;
-    };
-    auto args = [&](const fs::path& o) {
-      std::string a = c.args;
-      for (size_t at; (at = a.find("{OUT}")) != std::string::npos;) a.replace(at, 5, o.string());
-      return a;
-    };
+    auto outputs = [&](std::vector<std::string>* left = nullptr) { return im::test::tree(out, left, c.report); };
+    auto args = [&](const fs::path& o) { return im::test::with_out(c.args, o.string()); };
     // The undisturbed run, into the same folder (outputs may name their own paths).
     const auto r0 = im::test::run_cli_env("INNERMOUTH_FAULT=count", args(out), d);
     ASSERT_EQ(r0.code, 0) << r0.err;
@@ -113,7 +105,9 @@ TEST(Faults, EveryInjectedFailureEndsCleanlyAndTheRerunMatches) {
           std::error_code ec;
           fs::remove_all(out, ec);
         } else {  // all or nothing: nothing, or (a failure after the commit) all of it
-          if (fs::exists(out)) EXPECT_TRUE(outputs() == want);
+          if (fs::exists(out)) {
+            EXPECT_TRUE(outputs() == want);
+          }
           std::error_code ec;
           fs::remove_all(out, ec);
         }

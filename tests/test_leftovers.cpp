@@ -212,15 +212,10 @@ TEST(Leftovers, KilledRunsLeaveNoHalfFileAndTheNextRunCleansUp) {
   for (const Command& c : commands) {
     SCOPED_TRACE(c.name);
     const fs::path out = d / (c.name + "-out"), ref = d / (c.name + "-ref");
-    auto outputs = [&](const fs::path& o, std::vector<std::string>* left = nullptr) {
-      auto m = tree(o, left);
-      if (!c.report.empty()) m.erase(c.report);
-      return m;
-    };
+    auto outputs = [&](const fs::path& o, std::vector<std::string>* left = nullptr) { return tree(o, left, c.report); };
     auto argv_for = [&](const fs::path& o) {
-      std::string a = c.args;
-      for (size_t at; (at = a.find("{OUT}")) != std::string::npos;) a.replace(at, 5, q(o));
-      return std::string("exec ") + INNERMOUTH_CLI + " " + a + " >/dev/null 2>" + q(d / "err.txt") + " </dev/null";
+      return std::string("exec ") + INNERMOUTH_CLI + " " + im::test::with_out(c.args, q(o)) + " >/dev/null 2>" +
+             q(d / "err.txt") + " </dev/null";
     };
     auto spawn = [&](const fs::path& o) {
       const std::string cmd = argv_for(o);

@@ -59,8 +59,11 @@ inline std::string comparable(const fs::path& p) {
   return j.dump();
 }
 
-// Every file under `dir` (relative path -> bytes), leftovers listed apart.
-inline std::map<std::string, std::string> tree(const fs::path& dir, std::vector<std::string>* leftovers = nullptr) {
+// Every file under `dir` (relative path -> bytes), leftovers listed apart,
+// without `skip` (a file about the run itself, e.g. render.json's counts and
+// flicker, which no two runs share).
+inline std::map<std::string, std::string> tree(const fs::path& dir, std::vector<std::string>* leftovers = nullptr,
+                                               const std::string& skip = "") {
   std::map<std::string, std::string> m;
   std::error_code ec;
   if (!fs::exists(dir, ec)) return m;
@@ -72,9 +75,15 @@ inline std::map<std::string, std::string> tree(const fs::path& dir, std::vector<
       it.disable_recursion_pending();
       continue;
     }
-    if (it->is_regular_file()) m[rel] = comparable(it->path());
+    if (it->is_regular_file() && rel != skip) m[rel] = comparable(it->path());
   }
   return m;
+}
+
+// A command line with every {OUT} replaced by `out`.
+inline std::string with_out(std::string args, const std::string& out) {
+  for (size_t at; (at = args.find("{OUT}")) != std::string::npos;) args.replace(at, 5, out);
+  return args;
 }
 
 // A detail sequence's input in `dir`: frames/f0.png .. f{n-1}.png (the

@@ -169,24 +169,21 @@ inline CliResult run_cli(const std::string& args, const std::filesystem::path& s
   return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(e), slurp(o)};
 }
 
-// The bytes of a well-formed PNG whose header declares w x h RGB pixels (an
-// "image bomb" when large): IHDR with a correct CRC, a tiny IDAT, IEND.
+// Big-endian 32 bits, as PNG stores lengths, sizes and CRCs.
+inline std::string png_be32(uint32_t v) {
+  std::string s(4, '\0');
+  for (int i = 0; i < 4; ++i) s[size_t(i)] = char((v >> (24 - 8 * i)) & 0xff);
+  return s;
+}
+
 // A PNG chunk, its length and CRC right.
 inline std::string png_chunk(const std::string& type, const std::string& data) {
-  auto crc32 = [](const std::string& s) {
-    uint32_t c = 0xffffffffu;
-    for (unsigned char ch : s) {
-      c ^= ch;
-      for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
-    }
-    return c ^ 0xffffffffu;
-  };
-  auto be32 = [](uint32_t v) {
-    std::string s(4, '\0');
-    for (int i = 0; i < 4; ++i) s[size_t(i)] = char((v >> (24 - 8 * i)) & 0xff);
-    return s;
-  };
-  return be32(uint32_t(data.size())) + type + data + be32(crc32(type + data));
+  uint32_t c = 0xffffffffu;
+  for (unsigned char ch : type + data) {
+    c ^= ch;
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+  }
+  return png_be32(uint32_t(data.size())) + type + data + png_be32(c ^ 0xffffffffu);
 }
 
 // `png` with the data of its first IDAT chunk replaced by edit(data), the
@@ -205,16 +202,12 @@ std::string png_with_idat(const std::string& png, Edit edit) {
   return png;
 }
 
+// The bytes of a well-formed PNG whose header declares w x h RGB pixels (an
+// "image bomb" when large): IHDR with a correct CRC, a tiny IDAT, IEND.
 inline std::string png_declaring(uint32_t w, uint32_t h) {
-  auto be32 = [](uint32_t v) {
-    std::string s(4, '\0');
-    for (int i = 0; i < 4; ++i) s[size_t(i)] = char((v >> (24 - 8 * i)) & 0xff);
-    return s;
-  };
-  auto chunk = [](const std::string& type, const std::string& data) { return png_chunk(type, data); };
-  const std::string ihdr = be32(w) + be32(h) + std::string("\x08\x02\x00\x00\x00", 5);
+  const std::string ihdr = png_be32(w) + png_be32(h) + std::string("\x08\x02\x00\x00\x00", 5);
   const std::string idat("\x78\x9c\x63\x00\x00\x00\x01\x00\x01", 9);
-  return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR", ihdr) + chunk("IDAT", idat) + chunk("IEND", "");
+  return std::string("\x89PNG\r\n\x1a\n", 8) + png_chunk("IHDR", ihdr) + png_chunk("IDAT", idat) + png_chunk("IEND", "");
 }
 
 #ifndef INNERMOUTH_HOST_TESTS

@@ -14,7 +14,7 @@
 # suppression can name. Kept loaded, they report nothing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-[ -x build-san/innermouth-tests ] && [ -x build-san/innermouth ] || bash tools/sanitized_build.sh innermouth innermouth-tests
+bash tools/sanitized_build.sh innermouth innermouth-tests  # incremental: the binaries tested are today's
 shards=${SHARDS:-2}
 out=$(mktemp -d /tmp/im-sanitized-suite.XXXXXX)
 preload=""
@@ -37,7 +37,7 @@ for ((i = 0; i < shards; i++)); do
   if wait "${pids[$i]}"; then :; else echo "sanitized_suite: shard $i failed (exit $?): $out/shard$i.log"; fail=1; fi
 done
 passed=$(cat "$out"/shard*.log | grep -c '^\[       OK' || true)
-failed=$(cat "$out"/shard*.log | grep '^\[  FAILED  \] [A-Za-z]' | sort -u | grep -vc ' tests\?, listed below' || true)
+failed=$(cat "$out"/shard*.log | grep -c '^\[  FAILED  \] .* ([0-9]* ms)$' || true)  # one line a failed test
 reports=$(ls "$out" | grep -cE '^(asan|ubsan)\.' || true)
 echo "sanitized_suite: $passed passed, $failed failed, $reports sanitizer reports, $(( $(date +%s) - start )) s ($out)"
 [ "$reports" -eq 0 ] || { echo "sanitized_suite: reports:"; ls "$out"/*san.*; head -20 "$(ls "$out"/*san.* | head -1)"; fail=1; }

@@ -180,25 +180,38 @@ ImageSize check_jpeg(const uint8_t* b, size_t n, const std::string& name) {
 }
 
 // PNG and JPEG files are read whole (at most kMaxImageFileBytes) and checked
-// by the walks above; other formats are left to OpenImageIO and OpenCV.
+// by the walks above; the other formats of other_format's have their header
+// read by OpenImageIO and their pixels decoded by OpenCV.
 constexpr uintmax_t kMaxImageFileBytes = uintmax_t(1) << 30;
 
 struct FileBytes {
-  std::vector<uint8_t> bytes;
-  bool checked = false;  // a PNG or JPEG, walked
-  ImageSize size;
+  std::vector<uint8_t> bytes;  // a PNG or JPEG: the whole file, walked; other formats: empty
+  ImageSize size;              // from the header, not yet checked against the limits
 };
 
+// A PNG or JPEG is read whole and walked; a file of another format of
+// other_format's has its header read by that format's OpenImageIO plugin
+// alone (it opens without decoding); anything else is refused.
 FileBytes read_checked(const fs::path& path) {
   FileBytes f;
   const std::string name = path.string();
   std::error_code ec;
   const uintmax_t n = fs::file_size(path, ec);
   if (ec) throw InputError(where(name, "", "cannot read: " + ec.message()));
-  uint8_t head[8] = {};
+  uint8_t head[12] = {};
   std::ifstream in(path, std::ios::binary);
-  in.read(reinterpret_cast<char*>(head), 8);
-  if (!is_png(head, size_t(in.gcount())) && !is_jpeg(head, size_t(in.gcount()))) return f;
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  const size_t got = size_t(in.gcount());
+  if (!is_png(head, got) && !is_jpeg(head, got)) {
+    const char* format = other_format(head, got);
+    if (!format) throw InputError(where(name, "", kFormats));
+    auto oi = OIIO::ImageInput::create(format);
+    OIIO::ImageSpec spec;
+    if (!oi || !oi->open(name, spec)) throw InputError(where(name, "", "cannot decode image (corrupt or unsupported format)"));
+    f.size = {spec.width, spec.height};
+    oi->close();
+    return f;
+  }
   if (n > kMaxImageFileBytes)
     throw InputError(where(name, "", "file is " + std::to_string(n) + " bytes; at most " +
                                          std::to_string(kMaxImageFileBytes) + " are read as an image"));
@@ -206,8 +219,7 @@ FileBytes read_checked(const fs::path& path) {
   in.seekg(0);
   in.read(reinterpret_cast<char*>(f.bytes.data()), std::streamsize(n));
   if (size_t(in.gcount()) != n) throw InputError(where(name, "", "cannot read the whole file"));
-  f.size = is_png(head, 8) ? check_png(f.bytes.data(), f.bytes.size(), name) : check_jpeg(f.bytes.data(), f.bytes.size(), name);
-  f.checked = true;
+  f.size = is_png(head, got) ? check_png(f.bytes.data(), f.bytes.size(), name) : check_jpeg(f.bytes.data(), f.bytes.size(), name);
   return f;
 }
 
@@ -240,40 +252,13 @@ ImageSize read_image_size(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
     throw InputError(where(path.string(), "", "no such file"));
-  if (const FileBytes f = read_checked(path); f.checked) {
-    check_limits(f.size, path.string());
-    return f.size;
-  }
-  // OpenImageIO opens without decoding, so a file that declares a huge size
-  // is refused before any pixel memory is allocated; only the plugin of the
-  // format the first bytes name is asked.
-  uint8_t head[12] = {};
-  size_t got = 0;
-  {
-    std::ifstream hf(path, std::ios::binary);
-    hf.read(reinterpret_cast<char*>(head), sizeof head);
-    got = size_t(hf.gcount());
-  }
-  const char* format = other_format(head, got);
-  if (!format) throw InputError(where(path.string(), "", kFormats));
-  auto in = OIIO::ImageInput::create(format);
-  OIIO::ImageSpec opened;
-  if (!in || !in->open(path.string(), opened))
-    throw InputError(where(path.string(), "", "cannot decode image (corrupt or unsupported format)"));
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width <= 0 || spec.height <= 0 || spec.width > kMaxImageSide || spec.height > kMaxImageSide ||
-      int64_t(spec.width) * spec.height > kMaxImagePixels)
-    throw InputError(where(path.string(), "size",
-                           "image declares " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
-                               " pixels; at most " + std::to_string(kMaxImageSide) + " a side and " +
-                               std::to_string(kMaxImagePixels) + " pixels are accepted"));
-  const ImageSize size{spec.width, spec.height};
-  in->close();
-  return size;
+  const FileBytes f = read_checked(path);
+  check_limits(f.size, path.string());
+  return f.size;
 }
 
 namespace {
-// The pixels, once the header has been checked.
+// The pixels of a file in another format, once the header has been checked.
 Rgba8Image decode_file(const fs::path& path) {
   cv::Mat m;
   try {
@@ -294,10 +279,9 @@ Rgba8Image read_image(const fs::path& path, const std::function<bool(const Image
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError(where(path.string(), "", "no such file"));
   const FileBytes f = read_checked(path);  // a PNG or JPEG: read once, walked, decoded from memory
-  if (!f.checked) return accept(read_image_size(path)) ? decode_file(path) : Rgba8Image();
   check_limits(f.size, path.string());
   if (!accept(f.size)) return Rgba8Image();
-  Rgba8Image img = decode_memory(f.bytes.data(), f.bytes.size(), path.string());
+  Rgba8Image img = f.bytes.empty() ? decode_file(path) : decode_memory(f.bytes.data(), f.bytes.size(), path.string());
   if (img.width != f.size.width || img.height != f.size.height)
     throw InputError(where(path.string(), "", "decoded to a size other than its header's"));
   return img;
@@ -315,9 +299,11 @@ Rgba8Image read_image_sized(const fs::path& path, int expect_w, int expect_h) {
 
 Rgba8Image decode_image(const uint8_t* bytes, size_t size, const std::string& name) {
   if (size > size_t(INT32_MAX)) throw InputError(where(name, "", "an image of more than 2 GB"));
-  if (is_png(bytes, size)) check_png(bytes, size, name);
-  if (is_jpeg(bytes, size)) check_jpeg(bytes, size, name);
-  if (!is_png(bytes, size) && !is_jpeg(bytes, size) && !other_format(bytes, size))
+  if (is_png(bytes, size))
+    check_png(bytes, size, name);
+  else if (is_jpeg(bytes, size))
+    check_jpeg(bytes, size, name);
+  else if (!other_format(bytes, size))
     throw InputError(where(name, "", kFormats));
   return decode_memory(bytes, size, name);
 }
